@@ -1,0 +1,63 @@
+"""``jgear demo``: the main job on the built-in example (seed 000's 23/84 spur pair)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from .geometry import tooth_profile
+from .io import example_case_path, load_case, write_csv
+from .stiffness import MeshStiffness, iso6336_stiffness
+
+
+def run_demo(out: Path, per_pitch: int = 64) -> dict:
+    """Compute, plot and summarise the healthy mesh stiffness of the example pair; returns the numbers."""
+    from .plotting import plot_demo
+
+    case = load_case(example_case_path())
+    pair = case.pair
+    mesh = MeshStiffness(pair)
+    theta, k, pairs = jax.jit(lambda m: m.revolution(per_pitch))(mesh)
+    theta_deg, k, pairs = np.degrees(np.asarray(theta)), np.asarray(k), np.asarray(pairs)
+    start, end = (float(v) for v in pair.contact_window)
+    local = np.linspace(start, end, 200, endpoint=False)
+    c = mesh.components(local)
+    comps = {}
+    for name in ("bending", "shear", "axial", "foundation"):
+        v = np.asarray(getattr(c.teeth, name))
+        comps[f"{name} (pinion)"] = v[:, 0]
+        comps[f"{name} (gear)"] = v[:, 1]
+    comps["Hertz"] = np.asarray(c.hertz)
+    iso = iso6336_stiffness(pair)
+    mean = float(mesh.mean())
+    result = {
+        "theta_deg": theta_deg,
+        "k": k,
+        "pairs": pairs,
+        "mean": mean,
+        "iso": float(iso.mesh_stiffness),
+        "period_samples": per_pitch,
+        "local_deg": np.degrees(local),
+        "components": comps,
+        "profiles": [tuple(np.asarray(a) for a in tooth_profile(pair, m)) for m in (0, 1)],
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "tvms.csv", {"pinion_angle_deg": theta_deg, "mesh_stiffness": k, "pairs_in_contact": pairs}, {"pairs_in_contact": "%d"})
+    plot_demo(result, out / "mesh_stiffness.png")
+    z1, z2 = pair.teeth
+    rpm = float(case.operating.get("pinion_speed_rpm", 1500.0))
+    fm = float(pair.mesh_frequency(rpm * 2 * np.pi / 60))
+    lines = [
+        f"jgear demo: healthy spur pair {z1}/{z2}, m = {float(pair.module) * 1e3:g} mm, b = {float(pair.face_width) * 1e3:g} mm",
+        f"  contact ratio eps_alpha      {float(pair.transverse_contact_ratio):.4f}",
+        f"  mesh frequency at {rpm:g} rpm  {fm:.2f} Hz",
+        f"  energy method k min/mean/max {k.min():.4e} / {mean:.4e} / {k.max():.4e} N/m",
+        f"  ISO 6336-1 method B c_ga*b    {float(iso.mesh_stiffness):.4e} N/m (c' = {float(iso.single):.3f}, "
+        f"c_ga = {float(iso.mesh_alpha):.3f} N/(mm um))",
+        f"  energy / ISO                  {mean / float(iso.mesh_stiffness):.3f}",
+        f"  wrote {out / 'tvms.csv'} and {out / 'mesh_stiffness.png'}",
+    ]
+    print("\n".join(lines))
+    return result

@@ -1,0 +1,64 @@
+"""The generated tooth profile: root fillet (trochoid envelope of the rack tip round) and involute.
+
+Transverse section, coordinates in a tooth-centred frame: X along the tooth centre line from the gear centre,
+Y the half thickness (one flank; the other is its mirror image). Seed 001 §1.1 writes the fillet as the curve
+x = r[cos φ + (A/r) sin φ − A/r], y = r[sin φ − (A/r) cos φ] traced by the rack; here it is built directly as the
+envelope of the rack's tip circle (radius ρ_fP) rolling with the pitch line on the pitch circle, which is the same
+curve with A fixed by the rack (h_fP, ρ_fP, profile shift). For helical gears the transverse rack round is taken
+as a circle of radius ρ_fP (exact for spur gears; the true transverse round is slightly elliptical).
+"""
+
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._involute import involute
+from ._pair import GearPair
+
+
+def _rack(pair: GearPair):
+    m_t = pair.transverse_module
+    a_t = pair.transverse_pressure_angle
+    rho = pair.tip_radius_coeff * pair.module
+    hfp = (pair.addendum_coeff + pair.clearance_coeff) * pair.module
+    flat = pair.rack_tip_flat / jnp.cos(pair.helix_angle)
+    return m_t, a_t, rho, hfp, flat
+
+
+def fillet_profile(pair: GearPair, member: int, n: int = 40) -> tuple[Float[Array, " n"], Float[Array, " n"]]:
+    """(X, Y) of the root fillet of ``member`` (0 pinion, 1 gear), from the root circle to the involute start."""
+    r = pair.pitch_radius[member]
+    z = pair.teeth[member]
+    x_shift = pair.profile_shift[member] * pair.module
+    _, a_t, rho, hfp, flat = _rack(pair)
+    u_c, v_c = flat, hfp - rho  # tip-round centre in rack coordinates (v into the gear)
+    phi0 = -u_c / r  # round centre right under the pitch point: generates the root circle
+    phi1 = ((v_c - x_shift) / jnp.tan(a_t) - u_c) / r  # round normal = flank normal: the involute begins
+    phi = jnp.linspace(phi0, phi1, n)
+    cx = u_c + r * phi
+    cy = r + x_shift - v_c
+    dx, dy = cx, cy - r
+    norm = jnp.hypot(dx, dy)
+    px, py = cx + rho * dx / norm, cy + rho * dy / norm
+    gx = jnp.cos(phi) * px - jnp.sin(phi) * py  # rotate into the gear frame
+    gy = jnp.sin(phi) * px + jnp.cos(phi) * py
+    radius = jnp.hypot(gx, gy)
+    from_space_centre = jnp.abs(jnp.arctan2(gx, gy))
+    half = jnp.pi / z - from_space_centre
+    return radius * jnp.cos(half), radius * jnp.sin(half)
+
+
+def involute_profile(
+    pair: GearPair, member: int, start_radius: Float[Array, ""], n: int = 60
+) -> tuple[Float[Array, " n"], Float[Array, " n"]]:
+    """(X, Y) of the involute flank from ``start_radius`` (≥ r_b) to the tip circle."""
+    rb = pair.base_radius[member]
+    radius = jnp.linspace(jnp.maximum(start_radius, rb), pair.tip_radius[member], n)
+    half = pair.half_tooth_angle_base[member] - involute(jnp.arccos(jnp.clip(rb / radius, -1.0, 1.0)))
+    return radius * jnp.cos(half), radius * jnp.sin(half)
+
+
+def tooth_profile(pair: GearPair, member: int, n_fillet: int = 40, n_involute: int = 60):
+    """The whole flank, root to tip: ``(X, Y)`` arrays of length n_fillet + n_involute (m)."""
+    fx, fy = fillet_profile(pair, member, n_fillet)
+    ix, iy = involute_profile(pair, member, jnp.hypot(fx[-1], fy[-1]), n_involute)
+    return jnp.concatenate([fx, ix]), jnp.concatenate([fy, iy])

@@ -1,0 +1,4 @@
+"""Input/output: the case file, result tables."""
+
+from ._case import Case as Case, example_case_path as example_case_path, load_case as load_case, pair_from_table as pair_from_table
+from ._tables import write_csv as write_csv

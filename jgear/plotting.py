@@ -1,0 +1,63 @@
+"""Figures (matplotlib, imported only when a figure is made)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_mesh_stiffness(theta_deg, k, pairs, path: str | Path, title: str = "", mean: float | None = None) -> None:
+    """Mesh stiffness over one pinion revolution (top) and pairs in contact (bottom)."""
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    a1.plot(theta_deg, np.asarray(k) / 1e8, lw=1.0)
+    if mean is not None:
+        a1.axhline(mean / 1e8, color="k", ls="--", lw=0.8, label=f"mean {mean:.4g} N/m")
+        a1.legend(loc="lower right")
+    a1.set_ylabel("mesh stiffness (1e8 N/m)")
+    a1.set_title(title)
+    a2.step(theta_deg, pairs, where="post", lw=1.0)
+    a2.set_ylabel("pairs")
+    a2.set_xlabel("pinion angle (deg)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_demo(result: dict, path: str | Path) -> None:
+    """The demo figure: TVMS over two mesh periods, the compliance components along the path, the tooth profiles."""
+    plt = _plt()
+    fig, ax = plt.subplots(2, 2, figsize=(12, 8))
+    th, k = result["theta_deg"], result["k"]
+    ax[0, 0].plot(th, k / 1e8, lw=1.0)
+    ax[0, 0].axhline(result["mean"] / 1e8, color="k", ls="--", lw=0.8, label="energy method, mean")
+    ax[0, 0].axhline(result["iso"] / 1e8, color="r", ls=":", lw=1.0, label="ISO 6336-1 c_γα·b")
+    ax[0, 0].set(xlabel="pinion angle (deg)", ylabel="k (1e8 N/m)", title="Mesh stiffness, one pinion revolution")
+    ax[0, 0].legend(loc="lower right")
+    n = result["period_samples"] * 3
+    ax[0, 1].plot(th[:n], k[:n] / 1e8, lw=1.2)
+    ax[0, 1].set(xlabel="pinion angle (deg)", ylabel="k (1e8 N/m)", title="Three mesh periods")
+    loc = result["local_deg"]
+    for name, v in result["components"].items():
+        ax[1, 0].semilogy(loc, v, label=name)
+    ax[1, 0].set(xlabel="pinion angle from pitch point (deg)", ylabel="compliance (m/N)", title="Components along the path of contact")
+    ax[1, 0].legend(fontsize=7, ncol=2)
+    for (x, y), name, colour in zip(result["profiles"], ("pinion", "gear"), ("C0", "C1")):
+        for side in (1.0, -1.0):
+            ax[1, 1].plot(side * y * 1e3, (x - x[0]) * 1e3, color=colour, label=name if side > 0 else None)
+    ax[1, 1].set(xlabel="mm", ylabel="mm from root circle", title="Tooth profiles (involute + trochoid fillet)")
+    ax[1, 1].set_aspect("equal")
+    ax[1, 1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

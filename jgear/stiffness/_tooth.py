@@ -1,0 +1,101 @@
+"""Bending, shear and axial-compression compliance of one tooth by the potential-energy method.
+
+The tooth is a non-uniform cantilever on its centre line (Yang & Lin 1987, Tian 2004; with the root-to-base-circle
+segment of Chen & Shao 2011 / Liang, Zuo & Pandey 2014). With α the roll parameter of the involute point whose
+tangent point on the base circle lies at angle α from the centre line, the section half thickness is
+h(α) = r_b [sin α + (α₂ − α) cos α], its distance from the gear centre x(α) = r_b [cos α − (α₂ − α) sin α],
+and |dx| = r_b (α₂ − α) cos α dα. A force F at contact angle α₁ gives the moment
+M = F r_b {1 + cos α₁ [(α₂ − α) sin α − cos α]}, shear force F cos α₁ and axial force F sin α₁, so with
+I = 2h³L/3, A = 2hL, G = E/(2(1+ν)) and shear factor 1.2 (g(α) = sin α + (α₂ − α) cos α):
+
+    1/k_b = ∫ 3{1 + cos α₁[(α₂−α) sin α − cos α]}² (α₂−α) cos α / (2 E L g³) dα
+    1/k_s = ∫ 1.2 (1+ν) (α₂−α) cos α cos²α₁ / (E L g) dα
+    1/k_a = ∫ (α₂−α) cos α sin²α₁ / (2 E L g) dα
+
+from α = −α₁ (the contact point) down the involute. Two cases:
+
+* r_f < r_b (z ≤ 41 at 20° for the standard rack): the involute is integrated down to the base circle (α = α₂) and the
+  part between base and root circle is a segment of constant half thickness h₁ = r_b sin α₂ from x = r_f cos α₃ to
+  x = r_b cos α₂ (r_f sin α₃ = r_b sin α₂), whose energies are closed-form (see :func:`root_segment_compliance`).
+  The shear and axial terms carry 1/r_b: public code that omits it is dimensionally wrong.
+* r_f ≥ r_b: no segment; the involute is integrated down to where it meets the root circle,
+  α₅ = α₂ − √((r_f/r_b)² − 1).
+"""
+
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from ._quadrature import gauss_legendre
+
+
+def involute_integrands(alpha, alpha1, alpha2):
+    """The three integrands (bending, shear, axial) times E·L, at roll parameter ``alpha``; ν-free shear part."""
+    s, c = jnp.sin(alpha), jnp.cos(alpha)
+    t = alpha2 - alpha
+    g = s + t * c
+    jac = t * c
+    bend = 3.0 * (1.0 + jnp.cos(alpha1) * (t * s - c)) ** 2 * jac / (2.0 * g**3)
+    shear = 1.2 * jac * jnp.cos(alpha1) ** 2 / g  # times (1 + ν)
+    axial = jac * jnp.sin(alpha1) ** 2 / (2.0 * g)
+    return bend, shear, axial
+
+
+def involute_lower_limit(base_radius, root_radius, alpha2):
+    """Upper end of the α range (the tooth root side): α₂ if r_f < r_b, else α₅ = α₂ − √((r_f/r_b)² − 1)."""
+    q = (root_radius / base_radius) ** 2 - 1.0
+    safe = jnp.where(q > 0.0, q, 1.0)
+    return jnp.where(q > 0.0, alpha2 - jnp.sqrt(safe), alpha2)
+
+
+def root_segment_compliance(alpha1, alpha2, base_radius, root_radius):
+    """Energies of the constant-thickness segment between root and base circle (zero when r_f ≥ r_b), times E·L.
+
+    Bending: [(1 − (r_f/r_b) cos α₁ cos α₃)³ − (1 − cos α₁ cos α₂)³] / (2 cos α₁ sin³α₂);
+    shear:   1.2 cos²α₁ d / (r_b sin α₂)  (times 1 + ν);  axial: sin²α₁ d / (2 r_b sin α₂),
+    with d = r_b cos α₂ − r_f cos α₃ the segment length.
+    """
+    inside = root_radius < base_radius
+    ratio = jnp.where(inside, root_radius / base_radius, 1.0)
+    sin3 = jnp.sin(alpha2) / ratio
+    alpha3 = jnp.arcsin(jnp.clip(sin3, -1.0, 1.0))
+    c1 = jnp.cos(alpha1)
+    length = jnp.cos(alpha2) - ratio * jnp.cos(alpha3)  # d / r_b
+    bend = ((1.0 - ratio * c1 * jnp.cos(alpha3)) ** 3 - (1.0 - c1 * jnp.cos(alpha2)) ** 3) / (
+        2.0 * c1 * jnp.sin(alpha2) ** 3
+    )
+    shear = 1.2 * c1**2 * length / jnp.sin(alpha2)
+    axial = jnp.sin(alpha1) ** 2 * length / (2.0 * jnp.sin(alpha2))
+    zero = jnp.zeros_like(bend)
+    return tuple(jnp.where(inside, v, zero) for v in (bend, shear, axial))
+
+
+def tooth_compliance(
+    alpha1: Float[ArrayLike, "..."],
+    alpha2: Float[ArrayLike, ""],
+    base_radius: Float[ArrayLike, ""],
+    root_radius: Float[ArrayLike, ""],
+    young: Float[ArrayLike, ""],
+    poisson: Float[ArrayLike, ""],
+    width: Float[ArrayLike, ""],
+    n_nodes: int = 16,
+) -> tuple[Float[Array, "..."], Float[Array, "..."], Float[Array, "..."]]:
+    """Compliances (1/k_b, 1/k_s, 1/k_a) in m/N of one tooth loaded at contact angle α₁.
+
+    Args:
+        alpha1: contact angle α₁ (rad), any shape.
+        alpha2: half tooth angle on the base circle α₂ (rad).
+        base_radius, root_radius: r_b, r_f (m).
+        young, poisson: E (Pa), ν.
+        width: face width L carried by the tooth (m).
+        n_nodes: Gauss–Legendre nodes on [−α₁, α_root] (static).
+    """
+    alpha1 = jnp.asarray(alpha1)
+    upper = involute_lower_limit(base_radius, root_radius, alpha2)
+    nodes, weights = gauss_legendre(-alpha1, upper, n_nodes)
+    b, s, a = involute_integrands(nodes, alpha1[..., None], jnp.asarray(alpha2)[..., None])
+    seg = root_segment_compliance(alpha1, alpha2, base_radius, root_radius)
+    el = young * width
+    bend = ((weights * b).sum(-1) + seg[0]) / el
+    shear = (1.0 + poisson) * ((weights * s).sum(-1) + seg[1]) / el
+    axial = ((weights * a).sum(-1) + seg[2]) / el
+    return bend, shear, axial

@@ -1,0 +1,124 @@
+"""Each stiffness component against independent references: adaptive quadrature, closed forms, published vectors."""
+
+import math
+import warnings
+
+import jax
+import numpy as np
+import pytest
+
+from jgear import GearPair
+from jgear.stiffness import MeshStiffness, RigidFoundation, hertz_compliance, sainsot_coefficients
+
+from reference_quad import tooth_parts
+
+PAIRS = {
+    # z1 = 17 (r_f < r_b, shifted against undercut), 30/60 (r_f < r_b), 100/120 (r_f > r_b on both)
+    "17/40": dict(teeth=(17, 40), module=3e-3, profile_shift=(0.1, -0.1), bore_radius=(0.008, 0.02)),
+    "30/60": dict(teeth=(30, 60), module=3e-3, bore_radius=(0.015, 0.03)),
+    "100/120": dict(teeth=(100, 120), module=2e-3, bore_radius=(0.04, 0.05)),
+}
+
+
+@pytest.mark.parametrize("name", PAIRS)
+def test_default_quadrature_matches_adaptive(name):
+    p = GearPair(pressure_angle=math.radians(20), face_width=0.02, **PAIRS[name])
+    rb, rf = np.asarray(p.base_radius), np.asarray(p.root_radius)
+    if name == "100/120":
+        assert np.all(rf > rb)
+    else:
+        assert rf[0] < rb[0]
+    mesh = MeshStiffness(p, RigidFoundation())
+    start, end = (float(v) for v in p.contact_window)
+    theta = np.linspace(start, end, 52)[1:-1]  # 50 positions
+    c = mesh.components(theta)
+    a1 = np.asarray(p.contact_angle(theta))
+    a2 = np.asarray(p.half_tooth_angle_base)
+    E, nu, L = float(p.young), float(p.poisson), float(p.face_width)
+    worst = 0.0
+    for i in range(theta.size):
+        for m in (0, 1):
+            ref = tooth_parts(a1[i, m], a2[m], rb[m], rf[m], E, nu, L)
+            got = [float(getattr(c.teeth, k)[i, m]) for k in ("bending", "shear", "axial")]
+            for g, r in zip(got, ref):
+                worst = max(worst, abs(g / r - 1))
+    assert worst < 1e-6, worst
+
+
+def test_segment_closed_form_matches_quadrature():
+    # the closed-form root segment terms equal direct integration of M²/EI over x (included above); isolate them
+    from jgear.stiffness._tooth import root_segment_compliance
+
+    rb, rf, a2 = 0.03, 0.028, 0.09
+    for a1 in (0.05, 0.2, 0.4):
+        b, s, ax = root_segment_compliance(a1, a2, rb, rf)
+        h1 = rb * math.sin(a2)
+        x0, x1 = math.sqrt(rf**2 - h1**2), rb * math.cos(a2)
+        xc = rb * (math.cos(a1) + (a1 + a2) * math.sin(a1))
+        hc = rb * ((a1 + a2) * math.cos(a1) - math.sin(a1))
+        from scipy.integrate import quad
+
+        ref_b = quad(lambda x: (math.cos(a1) * (xc - x) - hc * math.sin(a1)) ** 2 / (2 * h1**3 / 3), x0, x1, epsrel=1e-13)[0]
+        assert float(b) == pytest.approx(ref_b, rel=1e-11)
+        assert float(s) == pytest.approx(1.2 * math.cos(a1) ** 2 * (x1 - x0) / (2 * h1) * 2, rel=1e-12)
+        assert float(ax) == pytest.approx(math.sin(a1) ** 2 * (x1 - x0) / (2 * h1), rel=1e-12)
+    # and vanish when the root circle is outside the base circle
+    assert all(float(v) == 0.0 for v in root_segment_compliance(0.2, a2, rb, 1.01 * rb))
+
+
+def test_sainsot_polynomial_vectors():
+    # test vectors of ../shared/reference/formulas.md §1.4
+    table = [
+        (1.4, 0.01, (6.72592, 5.04154, 1.92803, 0.60733)),
+        (3.0, 0.05, (6.92711, 1.19005, 4.32411, 0.43780)),
+        (3.0, 0.10, (6.90304, 1.35926, 3.94381, 0.39040)),
+        (7.0, 0.12, (6.91872, 2.89465, 12.44870, 0.14240)),
+        (2.0, 0.08, (6.89587, 1.10708, 2.83137, 0.51029)),
+    ]
+    for h, t, ref in table:
+        np.testing.assert_allclose(sainsot_coefficients(h, t), ref, atol=6e-6)
+
+
+def test_hertz_closed_form():
+    assert 1 / float(hertz_compliance(2.06e11, 0.3, 0.02)) == pytest.approx(math.pi * 2.06e11 * 0.02 / (4 * 0.91))
+
+
+def test_rigid_body_anchor_values():
+    # Yang–Lin/Tian with the root segment and a rigid body: self-computed anchors of formulas.md §2.4 (scipy quad).
+    # max (double contact, smooth) to the 5 digits printed; the anchors' min is a sampled minimum next to the
+    # single-contact boundary, so it can only lie above the exact infimum: check exact ≤ anchor within 1e-3.
+    anchors = [((20, 40), 3e-3, 0.02, 6.063e8, 1.0095e9), ((50, 50), 2e-3, 0.02, 6.897e8, 1.1508e9),
+               ((19, 48), 3.2e-3, 0.0254, 7.746e8, 1.2911e9)]
+    for teeth, m, b, kmin, kmax in anchors:
+        p = GearPair(teeth, m, math.radians(20), b)
+        mesh = MeshStiffness(p, RigidFoundation())
+        start, end = (float(v) for v in p.contact_window)
+        pitch = float(p.pitch_angle[0])
+        single = mesh.pair_stiffness(np.linspace(end - pitch, start + pitch, 4001))
+        double = mesh(np.linspace(start, end - pitch, 4001, endpoint=False))
+        assert float(double.max()) == pytest.approx(kmax, rel=1e-4)
+        assert kmin * (1 - 1e-3) < float(single.min()) <= kmin * (1 + 1e-5)
+
+
+def test_scaling_with_width_and_modulus():
+    # every component ∝ 1/(E L): k is linear in E and in b (load-independent model)
+    p = GearPair((23, 84), 2e-3, math.radians(20), 0.02, bore_radius=(0.008, 0.03))
+    k0 = float(MeshStiffness(p).mean())
+    k_b = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.03, bore_radius=(0.008, 0.03))).mean())
+    k_e = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.02, young=1e11, bore_radius=(0.008, 0.03))).mean())
+    assert k_b == pytest.approx(1.5 * k0, rel=1e-12)
+    assert k_e == pytest.approx(k0 * 1e11 / 2.06e11, rel=1e-12)
+
+
+def test_foundation_softens_and_bore_trend():
+    # the gear body adds compliance; a larger bore (thinner rim... r_f/r_int smaller) must... follow Sainsot's fit:
+    # seed 001 reports the mesh stiffness rising with the inner radius over 10–16 mm for its helical pair.
+    base = dict(teeth=(34, 52), module=2e-3, pressure_angle=math.radians(20), face_width=0.012)
+    ks = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for r_int in (0.010, 0.013, 0.016):
+            ks.append(float(MeshStiffness(GearPair(bore_radius=(r_int, r_int), **base)).mean()))
+    assert ks[0] < ks[1] < ks[2]
+    rigid = float(MeshStiffness(GearPair(bore_radius=(0.013, 0.013), **base), RigidFoundation()).mean())
+    assert rigid > ks[-1]
