@@ -1,0 +1,92 @@
+"""The command line: the CSV contract, bad input (exit 2, the key named, nothing written), the demo."""
+
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from jgear.cli import main
+from jgear.io import example_case_path
+
+GOOD = example_case_path().read_text()
+
+
+def run(tmp_path, text, *extra):
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    out = tmp_path / "tvms.csv"
+    code = main(["stiffness", str(case), "--out", str(out), *extra])
+    return code, out
+
+
+def test_stiffness_csv_contract(tmp_path):
+    code, out = run(tmp_path, GOOD, "--plot", str(tmp_path / "tvms.png"))
+    assert code == 0
+    rows = list(csv.DictReader(out.open()))
+    assert list(rows[0]) == ["pinion_angle_deg", "mesh_stiffness", "pairs_in_contact"]
+    assert len(rows) == 23 * 64
+    angle = np.array([float(r["pinion_angle_deg"]) for r in rows])
+    k = np.array([float(r["mesh_stiffness"]) for r in rows])
+    assert angle[0] == 0.0 and angle[-1] < 360.0
+    assert 2e8 < k.min() < k.max() < 6e8
+    assert {r["pairs_in_contact"] for r in rows} == {"1", "2"}
+    assert (tmp_path / "tvms.png").stat().st_size > 1000
+
+
+def replace(key_line, new):
+    assert key_line in GOOD
+    return GOOD.replace(key_line, new)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (replace("module = 0.002 ", "module = 0.0 "), "pair.module"),
+        (replace("module = 0.002 ", "module = -0.002 "), "pair.module"),
+        (replace("face_width = 0.020", "face_width = 0.0"), "pair.face_width"),
+        (replace("teeth = [23, 84]", "teeth = [0, 84]"), "pair.teeth"),
+        (replace("teeth = [23, 84]", "teeth = [23.5, 84]"), "pair.teeth"),
+        (replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 40.0"), "pair.pressure_angle_deg"),
+        (replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 8.0"), "pair.pressure_angle_deg"),
+        (replace("teeth = [23, 84]", "teeth = [11, 84]").replace("[0.008, 0.030]", "[0.004, 0.030]"), "pair.profile_shift"),
+        (replace("addendum_coeff = 1.0", "addendum_coeff = 0.4"), "contact ratio"),
+        (replace("bore_radius = [0.008, 0.030]", "bore_radius = [0.021, 0.030]"), "pair.bore_radius"),
+        (replace("module = 0.002 ", "# module = 0.002 "), "pair.module: missing key"),
+        (replace("[pair]", "[pair"), "TOML syntax error"),
+        (replace("[pair]", "[pairs]"), "missing table [pair]"),
+        (replace("young = 2.06e11", "young = \"steel\""), "pair.young"),
+    ],
+)
+def test_bad_input_exit_2_names_key_writes_nothing(tmp_path, capsys, text, message):
+    code, out = run(tmp_path, text)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err and err.count("\n") == 1
+    assert not out.exists()
+    assert not list(tmp_path.glob(".tvms.csv.*"))
+
+
+def test_missing_case_file(tmp_path, capsys):
+    assert main(["stiffness", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o.csv")]) == 2
+    assert "nope.toml" in capsys.readouterr().err
+
+
+def test_console_script_exit_code(tmp_path):
+    case = tmp_path / "bad.toml"
+    case.write_text(GOOD.replace("module = 0.002 ", "module = 0.0 "))
+    r = subprocess.run([sys.executable, "-m", "jgear.cli", "stiffness", str(case), "--out", str(tmp_path / "o.csv")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "pair.module" in r.stderr
+
+
+def test_demo_runs(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path / "demo")]) == 0
+    text = capsys.readouterr().out
+    assert "ISO 6336-1" in text and "mesh frequency" in text
+    assert (tmp_path / "demo" / "mesh_stiffness.png").exists()
+    rows = (tmp_path / "demo" / "tvms.csv").read_text().splitlines()
+    assert len(rows) == 1 + 23 * 64 and not math.isnan(float(rows[1].split(",")[1]))

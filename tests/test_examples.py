@@ -1,0 +1,23 @@
+"""Examples run as plain scripts (small sizes)."""
+
+import runpy
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def test_stiffness_sweep_example(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    runpy.run_path(str(EXAMPLES / "stiffness_sweep.py"), run_name="__main__")
+    assert "mean stiffness" in capsys.readouterr().out
+    assert (tmp_path / "stiffness_sweep.png").exists()
+
+
+def test_layers_import_downward():
+    # geometry must not import stiffness/io/cli; stiffness must not import io/cli
+    root = Path(__file__).resolve().parent.parent / "jgear"
+    for layer, forbidden in [("geometry", ("stiffness", "io", "cli", "demo")), ("stiffness", ("io", "cli", "demo"))]:
+        for f in (root / layer).glob("*.py"):
+            text = f.read_text()
+            for name in forbidden:
+                assert f"from ..{name}" not in text and f"jgear.{name}" not in text, (f, name)
