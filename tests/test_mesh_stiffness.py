@@ -107,3 +107,11 @@ def test_max_pairs_guard_inside_jit(pair_23_84):
     mesh = MeshStiffness(pair_23_84, max_pairs=1)
     with pytest.raises(Exception, match="max_pairs"):
         jax.block_until_ready(eqx.filter_jit(lambda m: m(0.1))(mesh))
+
+
+def test_bounds_checked_inside_jit(pair_23_84):
+    # a traced sweep that pushes the bore past the root circle must fail loudly, not return numbers
+    f = jax.jit(lambda s: MeshStiffness(_with(pair_23_84, "bore_radius", s)).mean())
+    assert np.isfinite(float(f(1.0)))
+    with pytest.raises(Exception, match="bore_radius"):
+        jax.block_until_ready(f(3.0))

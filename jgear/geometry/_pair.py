@@ -386,15 +386,12 @@ def validate(pair: GearPair) -> None:
             )
     # tip thickness (pointed teeth)
     ra = g(pair.tip_radius)
-    r = g(pair.pitch_radius)
-    at = float(g(pair.transverse_pressure_angle))
     rb = g(pair.base_radius)
     alpha_a = np.arccos(np.clip(rb / ra, -1, 1))
     s_half = g(pair.half_tooth_angle_base) - (np.tan(alpha_a) - alpha_a)
     for i in range(2):
         if s_half[i] <= 0:
             raise GeometryError(f"pair.profile_shift: the {names[i]} tooth is pointed (tip thickness <= 0); reduce x or h_a*")
-    del r, at
     rf = g(pair.root_radius)
     rint = g(pair.bore_radius)
     for i in range(2):

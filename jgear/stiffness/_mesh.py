@@ -156,11 +156,21 @@ class MeshStiffness(eqx.Module):
         """Total mesh stiffness (N/m) at pinion angle θ (rad; any real, periodic in 2π for a healthy pair)."""
         theta_loc, _ = self.candidates(theta)
         k = self.pair_stiffness(theta_loc).sum(-1)
-        return eqx.error_if(
+        k = eqx.error_if(
             k,
             self.engagement_span > self.max_pairs * self.pair.pitch_angle[0],
             "MeshStiffness.max_pairs: the contact lasts longer than max_pairs pitches; raise max_pairs",
         )
+        return self._checked(k)
+
+    def _checked(self, x):
+        """Geometry bounds that a traced sweep may cross (the concrete checks live in ``GearPair``)."""
+        p = self.pair
+        x = eqx.error_if(x, p.transverse_contact_ratio < 1.0, "pair: transverse contact ratio below 1 inside a sweep")
+        x = eqx.error_if(
+            x, jnp.any(p.bore_radius >= p.root_radius), "pair.bore_radius: not below the root radius inside a sweep"
+        )
+        return x
 
     @property
     def engagement_span(self) -> Float[Array, ""]:
@@ -187,7 +197,7 @@ class MeshStiffness(eqx.Module):
         start, end = p.contact_window
         nodes, weights = gauss_legendre(start, end, n_nodes)
         k = self.components(nodes, self.slice_width).stiffness
-        return self.n_slices * (weights * k).sum() / p.pitch_angle[0]
+        return self._checked(self.n_slices * (weights * k).sum() / p.pitch_angle[0])
 
 
 def mesh_stiffness(pair: GearPair, theta: Float[ArrayLike, "..."], **options) -> Float[Array, "..."]:
