@@ -31,3 +31,16 @@ def test_docs_crack_table_is_current():
 
     docs = (EXAMPLES.parent / "docs" / "faults.md").read_text()
     assert crack_table() in docs
+
+
+def test_dynamics_findings_of_the_seeds_hold():
+    """Seeds 000/001/002/003: crack → sidebands and impulses, pitting milder, profile errors → larger mesh harmonics
+    (every tooth) and sidebands (one tooth), on one revolution of the 6-DOF pair (the example runs four)."""
+    import sys
+
+    sys.path.insert(0, str(EXAMPLES))
+    from dynamics_findings import fault_cases, fault_findings
+
+    rows, checks = fault_findings(fault_cases(revolutions=1, transient=0.01))
+    failed = [name for name, ok in checks.items() if not ok]
+    assert not failed, (failed, rows)

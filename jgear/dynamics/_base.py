@@ -9,7 +9,42 @@ from __future__ import annotations
 import abc
 
 import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
+
+from ..errors import JGearError
+
+
+def check_positive(name: str, value, allow_zero: bool = False):
+    """Raise :class:`JGearError` naming ``name`` unless every entry of ``value`` is finite and > 0 (≥ 0 with
+    ``allow_zero``). Traced values (inside jit/vmap/grad) are not checked here; they were checked where they entered."""
+    if any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(value)):
+        return
+    v = np.asarray(value, dtype=float)
+    bad = ~np.isfinite(v) | ((v < 0) if allow_zero else (v <= 0))
+    if np.any(bad):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise JGearError(f"{name}: must be finite and {bound}, got {value!r}")
+
+
+class StepWindow(eqx.Module):
+    """Passed as the vector field's ``args`` by a jump-aligned fixed-grid solve: the mesh of the step [a, b] is
+    evaluated at times clipped into [lo, hi] (lo = a, hi = b, each moved inwards by 1e-7 of the step where a jump
+    sits on that end)."""
+
+    lo: Float[Array, ""]
+    hi: Float[Array, ""]
+
+
+def step_time(t, args):
+    """The time at which a model evaluates its mesh (stiffness, errors): t itself, or clipped into a
+    :class:`StepWindow`, so that a jump at a step's end (tooth engagement on the grid) is seen from this step's side
+    at its end stages too. The shift changes smooth terms by 1e-7 of one step's variation, at jumps only."""
+    if isinstance(args, StepWindow):
+        return jnp.clip(t, args.lo, args.hi)
+    return t
 
 
 class AbstractGearModel(eqx.Module):
@@ -31,3 +66,12 @@ class AbstractGearModel(eqx.Module):
     @abc.abstractmethod
     def mesh_frequency(self) -> Float[Array, ""]:
         """Mesh frequency f_m = z₁ n₁ / 60 (Hz)."""
+
+    def at_mean_stiffness(self, stiffness=None) -> "AbstractGearModel":
+        """The same model with its mesh at constant stiffness (default: the mean) and no gear errors: the linear
+        time-invariant system of the eigen-analysis. Models with several meshes or none override it."""
+        from ._mesh_interface import ConstantStiffness, MeshInterface
+
+        k = self.mesh.mean_stiffness() if stiffness is None else stiffness
+        mesh = MeshInterface(ConstantStiffness(k), self.mesh.ratio, self.mesh.half_backlash)
+        return eqx.tree_at(lambda m: m.mesh, self, mesh)

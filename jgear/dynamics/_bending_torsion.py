@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._base import AbstractGearModel
+from ._base import AbstractGearModel, check_positive, step_time
 from ._mesh_interface import MeshInterface
 
 
@@ -58,6 +58,14 @@ class BendingTorsionPair(AbstractGearModel):
 
     def __init__(self, mesh, mass, inertia, base_radius, support_stiffness, support_damping, load, speed,
                  damping_ratio=0.05, friction=0.0, teeth=23, parametric=False):
+        check_positive("pair.mass", mass)
+        check_positive("pair.inertia", inertia)
+        check_positive("pair.base_radius", base_radius)
+        check_positive("support.stiffness", jnp.diagonal(_support(support_stiffness), axis1=-2, axis2=-1))
+        check_positive("support.damping", jnp.diagonal(_support(support_damping), axis1=-2, axis2=-1), allow_zero=True)
+        check_positive("operating.speed", speed)
+        check_positive("operating.mesh_damping_ratio", damping_ratio, allow_zero=True)
+        check_positive("operating.friction_coefficient", friction, allow_zero=True)
         self.mesh = mesh
         self.mass = jnp.asarray(mass, dtype=float)
         self.inertia = jnp.asarray(inertia, dtype=float)
@@ -70,6 +78,16 @@ class BendingTorsionPair(AbstractGearModel):
         self.friction = jnp.asarray(friction, dtype=float)
         self.teeth = int(teeth)
         self.parametric = bool(parametric)
+
+    def jump_times(self, t1: float):
+        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts``); only with the
+        stiffness at the nominal angle (with the actual angle the jumps move with the state)."""
+        from ..errors import JGearError
+
+        if getattr(self, "parametric", False):
+            raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
+                             "depend on the state")
+        return self.mesh.jump_times(self.speed, t1)
 
     @property
     def mesh_frequency(self):
@@ -99,15 +117,16 @@ class BendingTorsionPair(AbstractGearModel):
         e, de, _ = self.mesh.excitation(theta_p)
         delta = q[1] + r1 * q[2] - q[4] + r2 * q[5]
         rate = qd[1] + r1 * qd[2] - qd[4] + r2 * qd[5]
-        return theta_p, delta - e, rate - de * (self.speed + qd[2])
+        return theta_p, delta - e, rate - de * (self.speed + (qd[2] if self.parametric else 0.0))
 
     def forces(self, t, q, qd):
         """(mesh force F, friction force F_f) in N."""
         theta_p, defl, rate = self._deflection(t, q, qd)
-        force = self.mesh.force(theta_p, defl, rate, self.mesh_damping)
-        return force, self.friction * self.mesh.sliding_sign(theta_p) * force
+        force, sign = self.mesh.force_and_sliding(theta_p, defl, rate, self.mesh_damping)
+        return force, self.friction * sign * force
 
     def __call__(self, t, y, args=None):
+        t = step_time(t, args)
         q, qd = y[:6], y[6:]
         force, fric = self.forces(t, q, qd)
         r1, r2 = self.base_radius

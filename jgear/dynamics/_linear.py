@@ -13,7 +13,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._mesh_interface import ConstantStiffness
 
 
 class Modes(eqx.Module):
@@ -26,9 +25,7 @@ class Modes(eqx.Module):
 
 def linearised(model, stiffness=None):
     """(A, y_eq): the state matrix of ``model`` with its mesh at constant ``stiffness`` (default: its mean)."""
-    k = model.mesh.mean_stiffness() if stiffness is None else stiffness
-    const = eqx.tree_at(lambda m: m.mesh.stiffness, model, ConstantStiffness(k))
-    const = eqx.tree_at(lambda m: m.mesh.errors, const, ())
+    const = model.at_mean_stiffness(stiffness)
     y_eq = const.initial_state()
     return jax.jacfwd(lambda y: const(0.0, y))(y_eq), y_eq
 

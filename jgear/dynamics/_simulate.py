@@ -11,10 +11,13 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from ..errors import JGearError
 from ._base import AbstractGearModel
+from ._mesh_interface import prepare
+from ._fixed_grid import aligned_grid, solve_on_grid, throw_if_failed
 
 
 class Response(eqx.Module):
@@ -43,6 +46,10 @@ def simulate(
     max_steps: int | None = None,
     dt0: float | None = None,
     throw: bool = True,
+    jump_ts: Float[Array, " J"] | None = None,
+    channels: tuple[str, ...] | None = None,
+    harmonics: int = 1,
+    steps_per_sample: int | None = None,
 ) -> Response:
     """Integrate ``model`` from its static equilibrium for ``transient`` + ``duration`` seconds and sample the last
     ``duration`` at ``sample_rate``.
@@ -51,21 +58,74 @@ def simulate(
         solver, stepsize_controller, adjoint: any diffrax objects (defaults: ``Dopri8``,
             ``PIDController(rtol=1e-8, atol=1e-12)``, ``RecursiveCheckpointAdjoint``).
         max_steps: step budget (default 64 steps per sample + 4096).
+        jump_ts: times (s) where the vector field jumps (tooth engagement: ``model.jump_times(t1)``), given to an
+            adaptive controller through ``diffrax.ClipStepSizeController`` so that no step straddles them. The
+            model sees a jump at Ω t to within rounding, so a step can still straddle one by an ulp; at very tight
+            tolerances (rtol ~1e-12) such a sliver step would have to shrink below the resolution of t and the solve
+            stalls: give the controller a ``dtmin`` (e.g. 1e-13 s) so that it is accepted.
+        channels: the channels to return (default all); an unknown name is an error that lists the known ones.
+        steps_per_sample: instead of an adaptive solve, a fixed-step solve with this many steps per sample interval
+            on a grid that also holds ``jump_ts`` (default ``model.jump_times``): no error control, same steps for
+            every case of a vmapped batch (:mod:`jgear.dynamics._fixed_grid`). Needs concrete jump times. Reverse
+            mode works with the default solver; forward mode (``jax.jvp``) needs ``Dopri8(scan_kind="bounded")``.
+        harmonics: the highest mesh harmonic the record must resolve: the sample rate must exceed twice its
+            frequency (checked at once for a concrete model, when it runs under jit).
     """
     n = int(round(duration * sample_rate))
+    if not sample_rate > 0:
+        raise JGearError(f"simulate.sample_rate: must be > 0, got {sample_rate!r}")
     if n < 2:
         raise JGearError(f"simulate.duration: must cover at least 2 samples at {sample_rate:g} Hz, got {duration!r} s")
+    fm = model.mesh_frequency
+    short = f"simulate.duration: must be at least one mesh period, got {duration!r} s"
+    slow = f"simulate.sample_rate: must exceed twice mesh harmonic {harmonics}, got {sample_rate:g} Hz"
+    if not isinstance(fm, jax.core.Tracer):
+        fm = float(fm)
+        if duration < 1.0 / fm:
+            raise JGearError(short.replace("period,", f"period ({1.0 / fm:.4g} s),"))
+        if sample_rate <= 2.0 * harmonics * fm:
+            raise JGearError(slow.replace(", got", f" ({2.0 * harmonics * fm:.6g} Hz), got"))
     ts = transient + jnp.arange(n) / sample_rate
+    if isinstance(fm, jax.core.Tracer):  # traced operating point (jit/vmap): checked when it runs
+        ts = eqx.error_if(ts, duration * fm < 1.0, short)
+        ts = eqx.error_if(ts, sample_rate <= 2.0 * harmonics * fm, slow)
     solver = diffrax.Dopri8() if solver is None else solver
-    controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
-    adjoint = diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
+    model = prepare(model)
     y0 = model.initial_state() if y0 is None else y0
+    if channels is not None:  # names checked before the solve (shapes only, nothing computed)
+        known = jax.eval_shape(model.channels, ts[:1], y0[None])
+        unknown = [c for c in channels if c not in known]
+        if unknown:
+            raise JGearError(f"simulate.channels: unknown channel {unknown[0]!r}; known: {', '.join(sorted(known))}")
+    if steps_per_sample is not None:
+        if stepsize_controller is not None:
+            raise JGearError("simulate.steps_per_sample: a fixed-grid solve takes no step-size controller")
+        if jump_ts is None:
+            if isinstance(model.speed, jax.core.Tracer):
+                raise JGearError("simulate.jump_ts: the operating point is traced (jit/vmap); compute "
+                                 "model.jump_times(t1) outside and pass it")
+            jump_ts = model.jump_times(transient + n / sample_rate)
+        grid, at_jump, n_pre = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample), np.asarray(jump_ts))
+        ys, result = solve_on_grid(model, y0, grid, at_jump, solver)
+        ys = throw_if_failed(ys[n_pre:], result, throw)
+        steps = jnp.asarray(int(np.sum(np.diff(grid, axis=1) > 0)))
+        return _response(model, ts, ys, transient, channels, result, steps)
+    controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
+    if jump_ts is not None:
+        if not isinstance(controller, diffrax.AbstractAdaptiveStepSizeController):
+            raise JGearError("simulate.jump_ts: needs an adaptive step-size controller (a StepTo grid should hold them)")
+        controller = diffrax.ClipStepSizeController(controller, jump_ts=jnp.asarray(jump_ts, dtype=float))
+    if isinstance(controller, diffrax.StepTo):
+        dt0 = None
+    elif dt0 is None:
+        dt0 = 0.25 / sample_rate
+    adjoint = diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(model),
         solver,
         t0=0.0,
         t1=transient + n / sample_rate,  # one sample past the last saved time (diffrax rejects ts[-1] = t1 at some lengths)
-        dt0=(0.25 / sample_rate) if dt0 is None else dt0,
+        dt0=dt0,
         y0=y0,
         saveat=diffrax.SaveAt(ts=ts),
         stepsize_controller=controller,
@@ -73,8 +133,14 @@ def simulate(
         max_steps=64 * n + 4096 if max_steps is None else max_steps,
         throw=throw,
     )
-    channels = model.channels(ts, sol.ys)
-    return Response(ts - transient, channels, sol.result._value, sol.stats["num_accepted_steps"])
+    return _response(model, ts, sol.ys, transient, channels, sol.result._value, sol.stats["num_accepted_steps"])
+
+
+def _response(model, ts, ys, transient, channels, result, steps) -> Response:
+    out = model.channels(ts, ys)
+    if channels is not None:
+        out = {c: out[c] for c in channels}
+    return Response(ts - transient, out, result, steps)
 
 
 def failed_cases(response: Response) -> list[int]:

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._base import AbstractGearModel
+from ._base import AbstractGearModel, check_positive, step_time
 from ._mesh_interface import MeshInterface
 
 
@@ -31,6 +31,10 @@ class TorsionalPair(AbstractGearModel):
     teeth: int = eqx.field(static=True)
 
     def __init__(self, mesh, inertia, base_radius, load, speed, damping_ratio=0.05, teeth=23):
+        check_positive("pair.inertia", inertia)
+        check_positive("pair.base_radius", base_radius)
+        check_positive("operating.speed", speed)
+        check_positive("operating.mesh_damping_ratio", damping_ratio, allow_zero=True)
         self.mesh = mesh
         self.inertia = jnp.asarray(inertia, dtype=float)
         self.base_radius = jnp.asarray(base_radius, dtype=float)
@@ -49,11 +53,22 @@ class TorsionalPair(AbstractGearModel):
     def mesh_damping(self) -> Float[Array, ""]:
         return 2.0 * self.damping_ratio * jnp.sqrt(self.mesh.mean_stiffness() * self.equivalent_mass)
 
+    def jump_times(self, t1: float):
+        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts``); only with the
+        stiffness at the nominal angle (with the actual angle the jumps move with the state)."""
+        from ..errors import JGearError
+
+        if getattr(self, "parametric", False):
+            raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
+                             "depend on the state")
+        return self.mesh.jump_times(self.speed, t1)
+
     @property
     def mesh_frequency(self):
         return self.teeth * self.speed / (2.0 * jnp.pi)
 
     def __call__(self, t, y, args=None):
+        t = step_time(t, args)
         x, v = y[0], y[1]
         theta = self.speed * t
         _, _, d2e = self.mesh.excitation(theta)

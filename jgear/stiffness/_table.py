@@ -15,6 +15,7 @@ from __future__ import annotations
 import equinox as eqx
 import interpax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ._contact import share_load
@@ -70,6 +71,15 @@ class MeshStiffnessTable(eqx.Module):
         hertz = self.hertz * (self.slice_width / jnp.where(touching, left, 1.0))
         k = jnp.where(touching, 1.0 / (hertz + c), 0.0)
         return k, self.mesh.gaps(local, (rp, rg))
+
+    def jump_angles(self, theta_max: float) -> np.ndarray:
+        """Pinion angles in (0, θ_max) where a slice of a tooth pair enters or leaves contact: the jumps of k (rad,
+        sorted; concrete). Pair n engages at θ = window₀ + n·pitch + offset and leaves at window₁ + n·pitch + offset."""
+        w0, w1, pitch = (float(x) for x in (self.window[0], self.window[1], self.pitch))
+        offsets = np.asarray(self.offsets, dtype=float)
+        n = np.arange(int(np.floor((-w1 - offsets.max()) / pitch)) - 1, int(np.ceil((theta_max - w0 - offsets.min()) / pitch)) + 1)
+        edges = (np.array([w0, w1])[:, None, None] + n[None, :, None] * pitch + offsets[None, None, :]).ravel()
+        return np.unique(edges[(edges > 0.0) & (edges < theta_max)])
 
     def __call__(self, theta: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """Mesh stiffness (N/m) at pinion angle θ (rad); with profile deviations the loaded-contact effective one."""
