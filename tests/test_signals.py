@@ -107,3 +107,23 @@ def test_indicators_vmap_jit_and_grad():
     np.testing.assert_allclose(batch, [float(signals.kurtosis(r)) for r in x], rtol=1e-12)
     g = jax.grad(lambda s: signals.rms(s * x[0]))(2.0)
     assert float(g) == pytest.approx(float(signals.rms(x[0])), rel=1e-12)
+
+
+def test_sideband_table_and_level_factor():
+    """A mesh carrier modulated by the pinion reads its sideband amplitudes at n·f_m ± k·f_p (one table per shaft);
+    the sideband level factor is (a₋₁ + a₊₁) / RMS."""
+    fp, z = 25.0, 23
+    fs = fp * 2048
+    t = np.arange(int(fs * 8 / fp)) / fs  # 8 pinion revolutions: every line on a bin
+    fm = z * fp
+    x = (np.cos(2 * np.pi * fm * t) + 0.1 * np.cos(2 * np.pi * (fm + fp) * t) + 0.05 * np.cos(2 * np.pi * (fm - fp) * t)
+         + 0.2 * np.cos(2 * np.pi * 2 * fm * t))
+    table = signals.sideband_table(x, fs, fm, {"pinion": fp, "gear": fp * 23 / 84}, harmonics=2, orders=2)
+    p = np.asarray(table["pinion"])
+    np.testing.assert_allclose(p[0], [0, 0.05, 1.0, 0.1, 0], atol=1e-9)
+    np.testing.assert_allclose(p[1], [0, 0, 0.2, 0, 0], atol=1e-9)
+    per_rev = 2048
+    tsa = signals.time_synchronous_average(x, fs, fp, per_rev, 8)
+    ref = (0.1 + 0.05) / np.sqrt(np.mean((np.asarray(tsa) - np.mean(tsa)) ** 2))
+    assert float(signals.sideband_level_factor(tsa, z)) == pytest.approx(ref, rel=1e-9)
+    assert np.asarray(table["gear"]).shape == (2, 5)

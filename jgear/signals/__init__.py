@@ -13,6 +13,8 @@ from ._indicators import (
     na4 as na4,
     peak as peak,
     rms as rms,
+    sideband_level_factor as sideband_level_factor,
+    sideband_table as sideband_table,
 )
 from ._spectrum import amplitude_spectrum as amplitude_spectrum, envelope as envelope, welch_psd as welch_psd
 from ._tsa import (

@@ -79,3 +79,29 @@ def m8a(tsa, teeth: int, shaft_orders: int = 3):
 def energy_ratio(tsa, teeth: int, shaft_orders: int = 3):
     """Energy ratio (Swansson 1980): RMS of the difference signal over RMS of the regular signal."""
     return rms(difference_signal(tsa, teeth, shaft_orders)) / rms(regular_signal(tsa, teeth, shaft_orders))
+
+
+def sideband_table(x, sample_rate: float, mesh_hz: float, shaft_hz: dict, harmonics: int = 3, orders: int = 3,
+                   window_name: str = "hann"):
+    """Levels of the mesh harmonics and their sidebands: for each shaft (name → Hz), an array (harmonics, 2·orders+1)
+    of the amplitude at n·f_m + k·f_shaft, k = −orders … orders (k = 0: the mesh harmonic itself), read at the nearest
+    bin of the amplitude spectrum (use whole revolutions of every shaft, so each line is on a bin)."""
+    from ._spectrum import amplitude_spectrum
+
+    f, amp = amplitude_spectrum(x, sample_rate, window_name)
+    df = f[1] - f[0]
+    n = jnp.arange(1, harmonics + 1)[:, None]
+    k = jnp.arange(-orders, orders + 1)[None, :]
+    out = {}
+    for name, fs in shaft_hz.items():
+        idx = jnp.clip(jnp.round((n * mesh_hz + k * fs) / df).astype(int), 0, f.size - 1)
+        out[name] = amp[..., idx]
+    return out
+
+
+def sideband_level_factor(tsa, teeth: int):
+    """Sideband level factor (Lebold et al. 2000): the sum of the first-order sideband amplitudes about the first mesh
+    harmonic (orders z ± 1 of the TSA of one revolution) over the RMS of the TSA."""
+    tsa = jnp.asarray(tsa, dtype=float)
+    spec = jnp.abs(jnp.fft.rfft(tsa - tsa.mean())) * 2 / tsa.shape[-1]
+    return (spec[teeth - 1] + spec[teeth + 1]) / rms(tsa - tsa.mean())
