@@ -71,6 +71,8 @@ def cmd_stiffness(args) -> int:
 
 def build_model(case, mesh, faults, damping_ratio: float | None = None):
     """The 6-DOF bending–torsion model of a case (seed 000): masses, inertias, supports, operating point."""
+    import equinox as eqx
+
     from .dynamics import BendingTorsionPair, MeshInterface
     from .errors import CaseError
     from .faults import FourierGearError
@@ -101,7 +103,7 @@ def build_model(case, mesh, faults, damping_ratio: float | None = None):
             raise CaseError(f"operating.{key}: must be a number >= 0, got {v!r}")
     pair = case.pair
     errors = [f for f in faults if isinstance(f, FourierGearError)]
-    interface = MeshInterface(tabulate(mesh), pair.teeth[1] / pair.teeth[0], half_backlash, errors)
+    interface = MeshInterface(eqx.filter_jit(tabulate)(mesh), pair.teeth[1] / pair.teeth[0], half_backlash, errors)
     return BendingTorsionPair(
         interface, mass, inertia, pair.base_radius, stiffness, damping, torque / float(pair.base_radius[0]),
         rpm * 2 * np.pi / 60, ratio, friction, pair.teeth[0],
@@ -168,10 +170,33 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--transient", type=float, default=0.0, help="start-up time simulated and discarded, s")
     m.add_argument("--plot", help="optional figure (PNG): DTE and its spectrum with the mesh harmonics and sidebands")
     m.set_defaults(func=cmd_simulate)
+    w = sub.add_parser("sweep", help="fault-severity sweep into a resumable Zarr fault database")
+    w.add_argument("sweep", help="sweep file (TOML)")
+    w.add_argument("--out", required=True, help="Zarr store (rerun the same command to resume)")
+    w.add_argument("--scheduler", default=None, help="Dask distributed scheduler address (default: this machine)")
+    w.add_argument("--netcdf", default=None, help="also export the finished database to this NetCDF file")
+    w.add_argument("--no-progress", action="store_true", help="no progress bar")
+    w.set_defaults(func=cmd_sweep)
     d = sub.add_parser("demo", help="the main job on the built-in example, with figures")
     d.add_argument("--out", default="jgear-demo", help="folder for the figures and tables (default ./jgear-demo)")
     d.set_defaults(func=cmd_demo)
     return parser
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import export_netcdf, load_sweep, run_sweep
+
+    spec = load_sweep(args.sweep)
+    summary = run_sweep(spec, args.out, scheduler=args.scheduler, progress=not args.no_progress)
+    t = summary["time"]
+    print(f"{args.out}: {summary['cases']} cases, {summary['batches_run']} batches run in {t['total']:.1f} s "
+          f"(prepare {t['prepare']:.1f} s, solve {t['solve']:.1f} s, write {t['write']:.1f} s)")
+    if summary["failed"]:
+        print(f"solver failed for cases {summary['failed']} (their values are NaN, solver_result != 0)")
+    if args.netcdf:
+        export_netcdf(args.out, args.netcdf)
+        print(f"wrote {args.netcdf}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

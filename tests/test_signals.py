@@ -74,7 +74,7 @@ def test_tachometer_angle_gives_the_known_speed_tsa():
     pulses = np.arange(n_revs + 1) / shaft
     angle = signals.angle_from_tachometer(pulses, t)
     np.testing.assert_allclose(angle, 2 * np.pi * shaft * t, rtol=1e-10, atol=1e-9)
-    a = signals.resample_by_angle(x, angle, 512, n_revs - 1).mean(0)
+    a = signals.resample_by_angle(x, angle, 512, n_revs - 1, sample_rate=fs).mean(0)
     b = signals.time_synchronous_average(x, fs, shaft, 512, n_revs - 1)
     np.testing.assert_allclose(a, b, atol=1e-9)
 
@@ -127,3 +127,52 @@ def test_sideband_table_and_level_factor():
     ref = (0.1 + 0.05) / np.sqrt(np.mean((np.asarray(tsa) - np.mean(tsa)) ** 2))
     assert float(signals.sideband_level_factor(tsa, z)) == pytest.approx(ref, rel=1e-9)
     assert np.asarray(table["gear"]).shape == (2, 5)
+
+
+def test_acquisition_filter_is_flat_differentiates_and_stops_aliases():
+    """The decimation FIR: a sine in the passband comes through (value, or ω² times it for an acceleration from the
+    displacement) at the right delay; a tone that would fold into the passband is stopped by > 90 dB."""
+    fs, r = 51200.0, 2
+    t = np.arange(40000) / (r * fs)
+    for d in (0, 2):
+        h = signals.acquisition_filter(fs, r, d)
+        for f in (920.0, 9000.0, 20000.0):
+            w = 2 * np.pi * f
+            y = np.asarray(signals.decimate(np.sin(w * t), h, r))
+            tt = (np.arange(y.size) * r + h.size // 2) / (r * fs)
+            ref = np.sin(w * tt) * (1.0 if d == 0 else -(w**2))
+            np.testing.assert_allclose(y, ref, atol=3e-4 * np.abs(ref).max())
+        alias = np.asarray(signals.decimate(np.sin(2 * np.pi * (fs - 15000.0) * t), h, r))  # would fold onto 15 kHz
+        gain = (2 * np.pi * 15000.0) ** d
+        assert np.abs(alias).max() < 3e-5 * gain
+
+
+def test_nb4_and_envelope_spectrum_see_a_modulated_mesh():
+    z, n = 23, 2048
+    phi = 2 * np.pi * np.arange(n) / n
+    carrier = np.cos(z * phi)
+    burst = 1 + 2.0 * np.exp(-0.5 * ((phi - 3.0) / 0.05) ** 2)  # one tooth's local amplitude modulation
+    noise = 0.01 * np.random.default_rng(5).standard_normal(n)
+    assert float(signals.nb4(carrier * burst + noise, z)) > 3 * float(signals.nb4(carrier + noise, z))
+    fs, fc, fmod = 51200.0, 4000.0, 25.0
+    tt = np.arange(51200) / fs
+    x = (1 + 0.5 * np.cos(2 * np.pi * fmod * tt)) * np.cos(2 * np.pi * fc * tt) + np.cos(2 * np.pi * 12000 * tt)
+    f, a = signals.envelope_spectrum(x, fs, band=(3000.0, 5000.0), window_name="rect")
+    assert float(a[25]) == pytest.approx(0.5, rel=1e-6)  # the modulation depth at the modulation frequency
+
+
+def test_bad_records_and_tachometers_are_named():
+    from jgear.errors import JGearError
+
+    x = np.sin(np.arange(51200) * 0.1)
+    x[1234] = np.nan
+    with pytest.raises(JGearError, match="record: 1 NaN or infinite samples \\(first at index 1234\\)"):
+        signals.time_synchronous_average(x, FS, 25.0, 512)
+    with pytest.raises(JGearError, match="the TSA needs at least 3"):
+        signals.time_synchronous_average(np.ones(4000), FS, 25.0, 512)  # 1.9 revolutions
+    pulses = np.arange(21) / 25.0
+    with pytest.raises(JGearError, match="missing or extra pulses"):
+        signals.angle_from_tachometer(np.delete(pulses, 7), np.arange(1000) / FS)
+    ramp = np.cumsum(1 / (25.0 * (1 + 0.3 * (np.arange(20) >= 10))))  # a 30 % speed step
+    with pytest.raises(JGearError, match="the speed changes by 30 %"):
+        signals.angle_from_tachometer(ramp, np.arange(1000) / FS)

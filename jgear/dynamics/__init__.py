@@ -10,6 +10,7 @@ from ._four_inertia import (
 )
 from ._linear import Modes as Modes, linearised as linearised, natural_frequencies as natural_frequencies
 from ._mesh_interface import ConstantStiffness as ConstantStiffness, MeshInterface as MeshInterface, backlash as backlash
+from ._fixed_grid import StepGrid as StepGrid, aligned_grid as aligned_grid, stack_grids as stack_grids
 from ._simulate import Response as Response, failed_cases as failed_cases, simulate as simulate
 from ._torsional import TorsionalPair as TorsionalPair
 from ._train import (

@@ -17,7 +17,7 @@ from jaxtyping import Array, Float
 from ..errors import JGearError
 from ._base import AbstractGearModel
 from ._mesh_interface import prepare
-from ._fixed_grid import aligned_grid, solve_on_grid, throw_if_failed
+from ._fixed_grid import StepGrid, aligned_grid, solve_on_grid, throw_if_failed
 
 
 class Response(eqx.Module):
@@ -50,6 +50,7 @@ def simulate(
     channels: tuple[str, ...] | None = None,
     harmonics: int = 1,
     steps_per_sample: int | None = None,
+    grid: StepGrid | None = None,
 ) -> Response:
     """Integrate ``model`` from its static equilibrium for ``transient`` + ``duration`` seconds and sample the last
     ``duration`` at ``sample_rate``.
@@ -68,6 +69,8 @@ def simulate(
             on a grid that also holds ``jump_ts`` (default ``model.jump_times``): no error control, same steps for
             every case of a vmapped batch (:mod:`jgear.dynamics._fixed_grid`). Needs concrete jump times. Reverse
             mode works with the default solver; forward mode (``jax.jvp``) needs ``Dopri8(scan_kind="bounded")``.
+        grid: a precomputed :class:`~jgear.dynamics.StepGrid` (``aligned_grid``) instead of ``steps_per_sample``;
+            its leaves may be traced, so a vmapped batch of cases at different speeds passes one grid per case.
         harmonics: the highest mesh harmonic the record must resolve: the sample rate must exceed twice its
             frequency (checked at once for a concrete model, when it runs under jit).
     """
@@ -97,6 +100,8 @@ def simulate(
         unknown = [c for c in channels if c not in known]
         if unknown:
             raise JGearError(f"simulate.channels: unknown channel {unknown[0]!r}; known: {', '.join(sorted(known))}")
+    if steps_per_sample is not None and grid is not None:
+        raise JGearError("simulate.grid: give either steps_per_sample or a precomputed grid, not both")
     if steps_per_sample is not None:
         if stepsize_controller is not None:
             raise JGearError("simulate.steps_per_sample: a fixed-grid solve takes no step-size controller")
@@ -105,11 +110,15 @@ def simulate(
                 raise JGearError("simulate.jump_ts: the operating point is traced (jit/vmap); compute "
                                  "model.jump_times(t1) outside and pass it")
             jump_ts = model.jump_times(transient + n / sample_rate)
-        grid, at_jump, n_pre = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample), np.asarray(jump_ts))
-        ys, result = solve_on_grid(model, y0, grid, at_jump, solver)
-        ys = throw_if_failed(ys[n_pre:], result, throw)
-        steps = jnp.asarray(int(np.sum(np.diff(grid, axis=1) > 0)))
-        return _response(model, ts, ys, transient, channels, result, steps)
+        grid = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample), np.asarray(jump_ts))
+    if grid is not None:
+        if stepsize_controller is not None:
+            raise JGearError("simulate.grid: a fixed-grid solve takes no step-size controller")
+        if grid.times.shape[-2] != grid.n_pre + n - 1:
+            raise JGearError(f"simulate.grid: made for {grid.times.shape[-2] - grid.n_pre + 1} samples, the record has {n}")
+        ys, result = solve_on_grid(model, y0, grid, solver)
+        ys = throw_if_failed(ys[grid.n_pre:], result, throw)
+        return _response(model, ts, ys, transient, channels, result, grid.steps)
     controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
     if jump_ts is not None:
         if not isinstance(controller, diffrax.AbstractAdaptiveStepSizeController):

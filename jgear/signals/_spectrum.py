@@ -63,3 +63,20 @@ def envelope(x: Float[ArrayLike, "... n"]) -> Float[Array, "... n"]:
     else:
         h = h.at[1 : (n + 1) // 2].set(2.0)
     return jnp.abs(jnp.fft.ifft(jnp.fft.fft(x, axis=-1) * h, axis=-1))
+
+
+def band_pass(x: Float[ArrayLike, "... n"], sample_rate: float, low: float, high: float) -> Float[Array, "... n"]:
+    """Zero-phase FFT band-pass: keeps the bins with low ≤ f ≤ high (Hz)."""
+    x = jnp.asarray(x, dtype=float)
+    f = jnp.fft.rfftfreq(x.shape[-1], 1.0 / sample_rate)
+    keep = (f >= low) & (f <= high)
+    return jnp.fft.irfft(jnp.where(keep, jnp.fft.rfft(x, axis=-1), 0.0), n=x.shape[-1], axis=-1)
+
+
+def envelope_spectrum(x: Float[ArrayLike, "... n"], sample_rate: float, band: tuple[float, float] | None = None,
+                      window_name: str = "hann"):
+    """Amplitude spectrum of the Hilbert envelope, after an optional band-pass ``band`` = (low, high) Hz around a
+    resonance or a mesh harmonic (the classic demodulation of bearing and local gear faults)."""
+    if band is not None:
+        x = band_pass(x, sample_rate, *band)
+    return amplitude_spectrum(envelope(x), sample_rate, window_name)
