@@ -11,9 +11,21 @@ import numpy as np
 from .errors import JGearError
 
 
-def build_mesh(case, n_slices: int = 1):
-    """The case's :class:`~jgear.stiffness.MeshStiffness` with its faults; the load F = T₁/r_b1 when needed."""
+HELICAL_SLICES = 20  # default transverse slices of a helical face (docs/helical.md: the curve converges to first order)
+
+
+def build_mesh(case, n_slices: int | None = None):
+    """The case's :class:`~jgear.stiffness.MeshStiffness` with its faults; the load F = T₁/r_b1 when needed.
+    ``n_slices``: transverse slices across the face; default ``[pair] slices`` of the case, else 1 for a spur pair
+    and ``HELICAL_SLICES`` for a helical one (a spur pair is the one-slice case of the same code)."""
     from .errors import CaseError
+
+    if n_slices is None:
+        n_slices = case.pair_table.get("slices")
+        if n_slices is None:
+            n_slices = 1 if float(case.pair.helix_angle) == 0.0 else HELICAL_SLICES
+        if isinstance(n_slices, bool) or not isinstance(n_slices, int) or n_slices < 1:
+            raise CaseError(f"pair.slices: must be an integer >= 1, got {n_slices!r}")
     from .faults import AbstractProfileDeviation, AbstractToothFault
     from .io import faults_from_case
     from .stiffness import MeshStiffness
@@ -69,8 +81,48 @@ def cmd_stiffness(args) -> int:
     return 0
 
 
+def support_matrices(table, key: str) -> np.ndarray:
+    """``support.stiffness`` / ``support.damping`` of a case as (member, 2, 2) arrays: a number (both members, both
+    axes), [pinion, gear], a 2×2 matrix [[xx, xy], [yx, yy]] (both members) or [[2×2 pinion], [2×2 gear]].
+    The direct (diagonal) terms must be > 0, the cross-coupled ones may have any sign."""
+    from .errors import CaseError
+
+    where = f"support.{key}"
+    v = table.get(key)
+    if v is None:
+        raise CaseError(f"{where}: missing key (needed by the dynamics)")
+
+    def shape(x):
+        if isinstance(x, bool) or isinstance(x, str):
+            return None
+        if isinstance(x, (int, float)):
+            return ()
+        if isinstance(x, list) and len(x) == 2:
+            inner = {shape(y) for y in x}
+            return (2,) + inner.pop() if len(inner) == 1 and None not in inner else None
+        return None
+
+    s = shape(v)
+    if s not in ((), (2,), (2, 2), (2, 2, 2)):
+        raise CaseError(f"{where}: expected a number, [pinion, gear], a 2x2 matrix [[xx, xy], [yx, yy]] or "
+                        f"[[2x2 pinion], [2x2 gear]], got {v!r}")
+    a = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise CaseError(f"{where}: must be finite, got {v!r}")
+    if a.ndim == 0:
+        a = np.full(2, float(a))
+    if a.ndim == 1:
+        a = a[:, None, None] * np.eye(2)
+    if a.ndim == 2:
+        a = np.stack([a, a])
+    if not np.all(np.diagonal(a, axis1=-2, axis2=-1) > 0):
+        raise CaseError(f"{where}: must be > 0 (the direct terms, the diagonal of a matrix), got {v!r}")
+    return a
+
+
 def build_model(case, mesh, faults, damping_ratio: float | None = None):
-    """The 6-DOF bending–torsion model of a case (seed 000): masses, inertias, supports, operating point."""
+    """The 6-DOF bending–torsion model of a case (seed 000): masses, inertias, supports (:func:`support_matrices`),
+    operating point."""
     import equinox as eqx
 
     from .dynamics import BendingTorsionPair, MeshInterface
@@ -91,8 +143,8 @@ def build_model(case, mesh, faults, damping_ratio: float | None = None):
 
     mass = positive(pair_t, "mass", "pair")
     inertia = positive(pair_t, "inertia", "pair")
-    stiffness = positive(sup, "stiffness", "support")
-    damping = positive(sup, "damping", "support")
+    stiffness = support_matrices(sup, "stiffness")
+    damping = support_matrices(sup, "damping")
     rpm = positive(op, "pinion_speed_rpm", "operating")
     torque = positive(op, "pinion_torque", "operating")
     ratio = op.get("mesh_damping_ratio", 0.05) if damping_ratio is None else damping_ratio
@@ -146,6 +198,83 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_update(args) -> int:
+    """Fit the support of one member to measured FRFs and write the updated case (issue #6)."""
+    import tomllib
+
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from .io import load_case
+    from .updating import MeasuredFRF, SupportParams, fit_support_jit, read_frf
+    from .updating._case_update import updated_case_text
+    from .updating._report import (Staged, natural_frequencies, plot_frfs, plot_spectra, report_markdown,
+                                   response_spectra)
+
+    case = load_case(args.case)
+    m = ("pinion", "gear").index(args.member)
+    if args.bearings < 1:
+        raise JGearError(f"--bearings: must be >= 1, got {args.bearings}")
+    if args.mass is not None and not args.mass > 0:
+        raise JGearError(f"--mass: must be > 0, got {args.mass}")
+    measured = read_frf(args.frf)
+    mesh, faults = build_mesh(case)
+    model = build_model(case, mesh, faults)
+    if args.report:
+        fm = float(model.mesh_frequency)
+        if not args.duration >= 1.0 / fm:
+            raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s), got {args.duration:g}")
+        if not args.sample_rate >= 2.0 * fm:
+            raise JGearError(f"--sample-rate: must be at least twice the mesh frequency ({2 * fm:.4g} Hz), "
+                             f"got {args.sample_rate:g}")
+        if not args.transient >= 0:
+            raise JGearError(f"--transient: must be >= 0, got {args.transient:g}")
+    n = args.bearings
+    mass = float(model.mass[m]) if args.mass is None else args.mass
+    guess = SupportParams(model.support_stiffness[m] / n, model.support_damping[m] / n, mass, n)
+    unnamed = MeasuredFRF(measured.frequency, measured.frf, measured.weight, measured.coherence)  # one compilation
+    fit = fit_support_jit(unnamed, guess, method=args.method)
+    values = np.asarray(fit.values)
+    if not np.all(np.isfinite(values)) or not bool(fit.converged):
+        raise JGearError(f"{args.frf}: the {args.method} fit did not converge ({int(fit.steps)} steps); nothing written")
+    stiffness, damping = np.array(model.support_stiffness), np.array(model.support_damping)
+    stiffness[m], damping[m] = np.asarray(fit.params.total_stiffness()), np.asarray(fit.params.total_damping())
+    note = (f"support of the {args.member} identified by jgear update from {Path(args.frf).name} "
+            f"({n} bearings x per-bearing values)")
+    text = updated_case_text(Path(args.case).read_text(), {"stiffness": stiffness, "damping": damping}, note)
+    table = tomllib.loads(text).get("support", {})
+    support_matrices(table, "stiffness"), support_matrices(table, "damping")  # the new case must build
+    staged = Staged()
+    try:
+        out = staged.path(args.out)
+        out.write_text(text)
+        if args.report:
+            report = Path(args.report)
+            after = eqx.tree_at(lambda mm: (mm.support_stiffness, mm.support_damping), model,
+                                (jnp.asarray(stiffness), jnp.asarray(damping)))
+            channel = f"{args.member}_y_acceleration"
+            spectra = response_spectra({"before": model, "after": after}, args.duration, args.sample_rate,
+                                       args.transient, channel)
+            modes = natural_frequencies({"before": model, "after": after})
+            figures = {"frf": f"{report.stem}_frf.png", "spectrum": f"{report.stem}_spectrum.png"}
+            plot_frfs(staged.path(report.parent / figures["frf"]), measured, guess, fit.params)
+            plot_spectra(staged.path(report.parent / figures["spectrum"]), spectra, float(model.mesh_frequency), channel)
+            title = f"Support update of the {args.member}: {Path(args.case).name}"
+            staged.path(report).write_text(report_markdown(title, measured, fit, args.method,
+                                                           {"stiffness": stiffness, "damping": damping}, figures,
+                                                           modes, spectra, channel))
+        staged.commit()
+    except BaseException:
+        staged.discard()
+        raise
+    rows = {r["name"]: r for r in fit.table()}
+    summary = ", ".join(f"{k} {rows[k]['value']:.4g} [{rows[k]['lower']:.4g}, {rows[k]['upper']:.4g}]"
+                        for k in ("k_xx", "k_yy", "c_xx", "c_yy"))
+    print(f"wrote {args.out}: {args.member} support per bearing (95 % intervals) {summary}; FRF error "
+          f"{float(fit.initial_error):.3g} -> {float(fit.error):.3g}" + (f"; report {args.report}" if args.report else ""))
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
@@ -177,6 +306,20 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--netcdf", default=None, help="also export the finished database to this NetCDF file")
     w.add_argument("--no-progress", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
+    u = sub.add_parser("update", help="fit a member's support to measured FRFs and write the updated case")
+    u.add_argument("case", help="case file (TOML)")
+    u.add_argument("--frf", required=True, help="measured 2x2 support accelerances: UFF type 58 (.uff/.unv) or CSV")
+    u.add_argument("--out", required=True, help="updated case file (TOML; the original content kept)")
+    u.add_argument("--member", choices=("pinion", "gear"), default="pinion", help="whose support (default pinion)")
+    u.add_argument("--report", help="optional Markdown report; its PNG figures are written next to it")
+    u.add_argument("--method", choices=("lm", "adam_lbfgs", "lbfgs", "adam"), default="lm",
+                   help="optimiser (default lm: Levenberg-Marquardt)")
+    u.add_argument("--bearings", type=int, default=2, help="bearings per member, each with the fitted k, c (default 2)")
+    u.add_argument("--mass", type=float, default=None, help="supported mass, kg (default: the member's pair.mass)")
+    u.add_argument("--duration", type=float, default=0.1, help="simulated duration of the report's spectra, s")
+    u.add_argument("--sample-rate", type=float, default=51200.0, help="Hz (default 51200)")
+    u.add_argument("--transient", type=float, default=0.01, help="discarded start of the report's simulation, s")
+    u.set_defaults(func=cmd_update)
     d = sub.add_parser("demo", help="the main job on the built-in example, with figures")
     d.add_argument("--out", default="jgear-demo", help="folder for the figures and tables (default ./jgear-demo)")
     d.set_defaults(func=cmd_demo)

@@ -1,7 +1,14 @@
 import math
+import os
 
-import jax
-import pytest
+# Under pytest-xdist (README's test command runs 2 workers) each worker gets a single-threaded XLA CPU runtime: two
+# processes with a thread pool per core each oversubscribe the cores (half the CPU time went to the kernel).
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
+                               "intra_op_parallelism_threads=1").strip()
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
 
 import jgear  # noqa: F401  (float64)
 

@@ -204,3 +204,26 @@ def test_simulate_bad_input(tmp_path, capsys, text, extra, message):
     err = capsys.readouterr().err
     assert code == 2 and message in err, err
     assert not out.exists()
+
+
+def test_helical_case_runs_every_command_with_slices_and_bad_slices_exit_2(tmp_path, capsys):
+    """Issue #8 item 5: ``helix_angle_deg`` in the case file. The stiffness equals the API's sliced MeshStiffness
+    (``[pair] slices``, default 20 for helical pairs); ``slices = 0`` exits 2 naming ``pair.slices``."""
+    import jax
+
+    from jgear.io import load_case
+    from jgear.stiffness import MeshStiffness
+
+    text = replace("helix_angle_deg = 0.0 ", "helix_angle_deg = 15.0\nslices = 6\n#")
+    code, out = run(tmp_path, text)
+    assert code == 0
+    k = np.array([float(r["mesh_stiffness"]) for r in csv.DictReader(out.open())])
+    case = load_case(tmp_path / "case.toml")
+    theta, ref, _ = jax.jit(lambda m: m.revolution(64))(MeshStiffness(case.pair, n_slices=6))
+    np.testing.assert_allclose(k, np.asarray(ref), rtol=1e-9)
+    assert k.max() / k.min() < 1.2  # the helical overlap smooths the spur pair's 1 ↔ 2 pair jumps (ratio ~1.6)
+    response = tmp_path / "r.csv"
+    assert main(["simulate", str(tmp_path / "case.toml"), "--duration", "0.01", "--out", str(response)]) == 0
+    assert response.exists()
+    code, out = run(tmp_path, text.replace("slices = 6", "slices = 0"))
+    assert code == 2 and "pair.slices" in capsys.readouterr().err

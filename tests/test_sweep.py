@@ -23,6 +23,7 @@ transient = 0.02
 sample_rate = 12800.0
 batch_size = 2
 noise_snr_db = 30.0
+oversampling = 2
 
 [[kind]]
 name = "healthy"
@@ -137,13 +138,14 @@ def test_crack_depth_sweep_indicators_rise_and_healthy_fm4_is_three():
     """23/84 pair, 1500 rpm, 20 N m, 51.2 kHz, 30 dB sensor noise, pinion-tooth crack 0 … 3 mm: the healthy FM4 is
     3 ± 0.3 (the difference signal is the averaged noise), and the sideband level rises at every step; FM4 and NA4
     (normalised by the run's mean residual variance, as Zakrajsek et al. trend it) rise at every step to 2.5 mm and
-    stay an order of magnitude above healthy at 3 mm (at 3 mm they dip by a few per cent: the crack's response is no
-    longer an isolated impulse, known behaviour of kurtosis-type indicators)."""
+    rise at every one of the seed's degrees 0, 1, 2, 3 mm (on the finer grid they dip by a few per cent from 2.5 to
+    3 mm, noise-free too: past the tooth's centre line the crack's response is no longer an isolated impulse, known
+    behaviour of kurtosis-type indicators; docs/sweeps.md)."""
     from jgear import signals
     from jgear.sweep import INDICATORS, BatchRunner
 
     depths = [0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3, 3.0e-3]
-    spec = parse_sweep(FAST.replace("sample_rate = 12800.0", "sample_rate = 51200.0")
+    spec = parse_sweep(FAST.replace("sample_rate = 12800.0", "sample_rate = 51200.0").replace("oversampling = 2", "")
                        .replace("speed_rpm = [3000.0]", "speed_rpm = [1500.0]").replace("torque = [15.0, 25.0]", "torque = [20.0]")
                        .replace("duration = 0.25", "duration = 0.45").replace("batch_size = 2", "batch_size = 7")
                        .replace("levels = [1.5e-3, 3.0e-3]", f"levels = {depths}"))
@@ -159,4 +161,21 @@ def test_crack_depth_sweep_indicators_rise_and_healthy_fm4_is_three():
                     for i, t in enumerate(out["tsa_pinion"])])
     for name, v in (("fm4", fm4), ("na4", na4)):
         assert np.all(np.diff(v[:6]) > 0), (name, v)
+        assert np.all(np.diff(v[::2]) > 0), (name, v)  # the seed's degrees 0, 1, 2, 3 mm, 3 mm included
         assert v[6] > 10 * v[0], (name, v)
+
+
+def test_latin_hypercube_design_is_stratified_in_every_variable():
+    """Each kind gets ``samples`` cases; in severity, speed and torque every one of the ``samples`` equal strata
+    of the range holds exactly one case (the Latin property); healthy cases have severity 0; the draw is seeded."""
+    text = FAST.replace("[sweep]", "[sweep]\ndesign = \"latin_hypercube\"\nsamples = 10\nseed = 3").replace(
+        "speed_rpm = [3000.0]", "speed_rpm = [2000.0, 3000.0]")
+    c = parse_sweep(text).cases()
+    assert np.array_equal(np.bincount(c["kind"]), [10, 10])
+    assert np.all(c["severity"][c["kind"] == 0] == 0)
+    for key, (lo, hi) in (("severity", (1.5e-3, 3.0e-3)), ("speed_rpm", (2000.0, 3000.0)), ("torque", (15.0, 25.0))):
+        v = c[key][c["kind"] == 1]
+        strata = np.floor((v - lo) / (hi - lo) * 10).astype(int)
+        assert np.array_equal(np.sort(strata), np.arange(10)), key
+    assert all(np.array_equal(a, b) for a, b in zip(c.values(), parse_sweep(text).cases().values()))
+    assert not np.array_equal(c["torque"], parse_sweep(text.replace("seed = 3", "seed = 4")).cases()["torque"])

@@ -10,6 +10,12 @@ from ._four_inertia import (
 )
 from ._linear import Modes as Modes, linearised as linearised, natural_frequencies as natural_frequencies
 from ._mesh_interface import ConstantStiffness as ConstantStiffness, MeshInterface as MeshInterface, backlash as backlash
+from ._ehl_friction import MixedEHLFriction as MixedEHLFriction, hertz_line_pressure as hertz_line_pressure, xu_kahraman as xu_kahraman
+from ._helical_housing import (
+    HelicalHousingSystem as HelicalHousingSystem,
+    seed001_pair as seed001_pair,
+    seed001_system as seed001_system,
+)
 from ._fixed_grid import StepGrid as StepGrid, aligned_grid as aligned_grid, stack_grids as stack_grids
 from ._simulate import Response as Response, failed_cases as failed_cases, simulate as simulate
 from ._torsional import TorsionalPair as TorsionalPair

@@ -25,6 +25,7 @@ _PAIR_OPTIONAL = {
     "tip_radius_coeff": None,
     "mass": None,
     "inertia": None,
+    "slices": None,  # transverse slices across the face (jgear.cli.build_mesh: 1 for spur, 20 for helical)
 }
 _SECTIONS = ("pair", "support", "operating", "fault", "record")
 

@@ -8,9 +8,9 @@ contact for θ_start ≤ θ_loc < θ_end (``GearPair.contact_window``).
 
 Helical pairs are cut into ``n_slices`` transverse slices across the face; slice j (of width b/n_slices, centred
 at axial position z_j) meets the line of action z_j tan β_b later, i.e. at θ_loc − z_j tan β_b / r_b1. With β = 0
-every slice coincides and the result equals the single-slice spur computation exactly. (The helical refinements of
-seed 001 — load-dependent Hertz stiffness, the multi-tooth foundation correction and the cos²β_b axial-force
-factor — belong to the helical issue and are not applied here.)
+every slice coincides and the result equals the single-slice spur computation exactly. The helical refinements of
+seed 001 (load-dependent Hertz stiffness, the multi-tooth foundation correction C_f*, the transverse/normal direction)
+are static options, off by default (:mod:`._helical`, docs/helical.md).
 """
 
 from __future__ import annotations
@@ -21,10 +21,11 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
-from ..errors import CaseError
+from ..errors import CaseError, GeometryError
 from ..geometry import GearPair
 from ._contact import LoadedContact, share_load
 from ._foundation import AbstractFoundation, SainsotFoundation
+from ._helical import slice_stiffness
 from ._quadrature import gauss_legendre
 from ._tooth import tooth_compliance
 
@@ -102,7 +103,15 @@ class MeshStiffness(eqx.Module):
         faults: tooth faults (:class:`~jgear.faults.AbstractToothFault`: cracks, pits) and profile deviations
             (:class:`~jgear.faults.AbstractProfileDeviation`: profile errors, tip relief), in any number and mix.
             Gear errors (:class:`~jgear.faults.FourierGearError`) are carried for the dynamics.
-        load: normal tooth force F = T₁ / r_b1 (N); needed with profile deviations (loaded contact).
+        load: tooth force F = T₁ / r_b1 (N) along the transverse line of action (the normal force of a spur gear);
+            needed with profile deviations (loaded contact) and with ``hertz="load"``.
+        hertz: ``"constant"`` (default; k_h = π E Δw / (4(1 − ν²)), load independent) or ``"load"``
+            (k_h = E^0.9 L^0.8 F_i^0.1 / 1.275 per slice with the slice load from the load-sharing ratio, seed 001
+            §1.4; static).
+        foundation_coupling: λ ∈ [0, 1) of the multi-tooth foundation correction C_f* = 1 + λ (1/lsr − 1)
+            (seed 001 §1.5; static; default 0 = none).
+        direction: ``"transverse"`` (default; force and deflection along the transverse line of action) or
+            ``"normal"`` (along the flank normal: K / cos²β_b) (static).
 
     Example:
         >>> mesh = MeshStiffness(GearPair((23, 84), 2e-3))
@@ -116,6 +125,9 @@ class MeshStiffness(eqx.Module):
     n_nodes: int = eqx.field(static=True)
     n_slices: int = eqx.field(static=True)
     max_pairs: int = eqx.field(static=True)
+    hertz: str = eqx.field(static=True)
+    foundation_coupling: float = eqx.field(static=True)
+    direction: str = eqx.field(static=True)
 
     def __init__(
         self,
@@ -126,14 +138,31 @@ class MeshStiffness(eqx.Module):
         max_pairs: int | None = None,
         faults: tuple | list = (),
         load: Float[ArrayLike, ""] | None = None,
+        hertz: str = "constant",
+        foundation_coupling: float = 0.0,
+        direction: str = "transverse",
     ):
         from ..faults import AbstractFault, ToothGeometry
 
+        for name, value in (("n_slices", n_slices), ("n_nodes", n_nodes), ("max_pairs", max_pairs)):
+            if value is None:
+                continue
+            if isinstance(value, bool) or not float(value).is_integer() or int(value) < 1:
+                raise GeometryError(f"MeshStiffness.{name}: must be an integer >= 1, got {value!r}")
+        if hertz not in ("constant", "load"):
+            raise CaseError(f"MeshStiffness.hertz: must be 'constant' or 'load', got {hertz!r}")
+        if direction not in ("transverse", "normal"):
+            raise CaseError(f"MeshStiffness.direction: must be 'transverse' or 'normal', got {direction!r}")
+        if not 0.0 <= float(foundation_coupling) < 1.0:
+            raise GeometryError(f"MeshStiffness.foundation_coupling: must lie in [0, 1), got {foundation_coupling!r}")
         self.pair = pair
         self.foundation = SainsotFoundation() if foundation is None else foundation
         self.n_nodes = int(n_nodes)
         self.n_slices = int(n_slices)
         self.max_pairs = _max_pairs(pair) if max_pairs is None else int(max_pairs)
+        self.hertz = hertz
+        self.foundation_coupling = float(foundation_coupling)
+        self.direction = direction
         self.faults = tuple(faults)
         self.load = None if load is None else jnp.asarray(load, dtype=float)
         for f in self.faults:
@@ -142,6 +171,46 @@ class MeshStiffness(eqx.Module):
             f.check(ToothGeometry.of(pair, f.member_index))
         if self.deviations and self.load is None:
             raise CaseError("operating.pinion_torque: profile errors need the load (MeshStiffness(..., load=F))")
+        if hertz == "load" and self.load is None:
+            raise CaseError("operating.pinion_torque: hertz='load' needs the load (MeshStiffness(..., load=F))")
+        if self.deviations and not self.plain:
+            raise CaseError(
+                "MeshStiffness.hertz: profile deviations combine only with hertz='constant' and foundation_coupling=0"
+            )
+
+    # ---- options -----------------------------------------------------------------------------
+    @property
+    def plain(self) -> bool:
+        """True for the independent-slice model (constant Hertz, no foundation coupling): slices simply add."""
+        return self.hertz == "constant" and self.foundation_coupling == 0.0
+
+    @property
+    def direction_factor(self) -> Float[Array, ""] | float:
+        """1 (transverse) or 1/cos²β_b (normal)."""
+        if self.direction == "transverse":
+            return 1.0
+        return 1.0 / jnp.cos(self.pair.base_helix_angle) ** 2
+
+    def slice_stiffness(self, c: PairComponents) -> Float[Array, "... P S"]:
+        """Effective stiffness of every slice (..., P, S) of the components ``c`` with this mesh's options
+        (transverse; zero out of contact). The plain model: 1/(1/k_h + Σ 1/k_tooth) per slice."""
+        if self.plain:
+            return jnp.where(c.in_contact, c.stiffness, 0.0)
+        left = c.width - c.lost
+        return slice_stiffness(
+            c.teeth.total.sum(-1),
+            c.teeth.foundation.sum(-1),
+            c.hertz,
+            c.width,
+            left,
+            c.in_contact & (left > 0.0),
+            hertz=self.hertz,
+            coupling=self.foundation_coupling,
+            n_slices=self.n_slices,
+            load=self.load,
+            young=self.pair.young,
+            base_helix_angle=self.pair.base_helix_angle,
+        )
 
     # ---- faults by kind --------------------------------------------------------------------
     @property
@@ -258,10 +327,11 @@ class MeshStiffness(eqx.Module):
         return g
 
     def pair_stiffness(self, theta_loc: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
-        """Stiffness of one healthy tooth pair (all slices) at local pinion angle θ_loc, zero out of contact, N/m."""
+        """Stiffness of one healthy tooth pair (all slices) at local pinion angle θ_loc, zero out of contact, N/m;
+        the pair alone (carrying the whole ``load`` with ``hertz="load"``)."""
         theta_loc = jnp.asarray(theta_loc, dtype=float)
-        c = self.components(theta_loc[..., None] - self.slice_offsets, self.slice_width)
-        return jnp.where(c.in_contact, c.stiffness, 0.0).sum(-1)
+        c = self.components(theta_loc[..., None, None] - self.slice_offsets, self.slice_width)  # (..., 1, S)
+        return self.direction_factor * self.slice_stiffness(c).sum((-1, -2))
 
     # ---- the whole mesh -----------------------------------------------------------------------
     def candidates(self, theta: Float[ArrayLike, "..."]) -> tuple[Float[Array, "... P"], Int[Array, "... P"]]:
@@ -276,14 +346,20 @@ class MeshStiffness(eqx.Module):
         local = theta_loc[..., None] - self.slice_offsets
         teeth = self._teeth(n)
         c = self.faulty_components(local, teeth, changes)
-        k = jnp.where(c.in_contact, c.stiffness, 0.0)
-        return k, self.gaps(local, teeth)
+        return self.slice_stiffness(c), self.gaps(local, teeth)
+
+    def pair_stiffnesses(self, theta: Float[ArrayLike, "..."]) -> tuple[Float[Array, "... P"], Float[Array, "... P"]]:
+        """(θ_loc, stiffness) of the ``max_pairs`` candidate pairs at pinion angle θ: each pair's share of the mesh
+        stiffness (its slices summed; the load-sharing ratio is stiffness / mesh stiffness), N/m."""
+        theta_loc, n = self.candidates(theta)
+        k, _ = self._contacts(theta_loc, n)
+        return theta_loc, self.direction_factor * k.sum(-1)
 
     def _mesh_value(self, k, gap):
         if not self.deviations:
-            return k.sum((-1, -2))
+            return self.direction_factor * k.sum((-1, -2))
         shape = k.shape[:-2] + (-1,)
-        return share_load(k.reshape(shape), gap.reshape(shape), self.load).stiffness
+        return self.direction_factor * share_load(k.reshape(shape), gap.reshape(shape), self.load).stiffness
 
     def __call__(self, theta: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """Mesh stiffness (N/m) at pinion angle θ (rad): Σ pair stiffness, or with profile deviations the effective
@@ -366,11 +442,18 @@ class MeshStiffness(eqx.Module):
         Healthy: (z₁/2π) Σ_slices ∫_window k_slice dθ by Gauss–Legendre (exact to quadrature precision). Each tooth
         fault adds (1/z_member) of its pair's stiffness change, integrated piecewise between the fault's edges
         (faults on different teeth; faults sharing a pair are added independently). With profile deviations the
-        load sharing couples the pairs: the mean of :meth:`revolution` at 256 positions per pitch.
+        load sharing couples the pairs: the mean of :meth:`revolution` at 256 positions per pitch; with the helical
+        options (load-dependent Hertz, foundation coupling) likewise, at ``n_nodes`` positions per pitch (one pitch when
+        healthy: k is then periodic with the pitch).
         """
         p = self.pair
         if self.deviations:
             return self.revolution(256)[1].mean()
+        if not self.plain:
+            if self.tooth_faults:
+                return self.revolution(n_nodes)[1].mean()
+            step = p.pitch_angle[0] / n_nodes
+            return self((jnp.arange(n_nodes) + 0.5) * step).mean()
         start, end = p.contact_window
         nodes, weights = gauss_legendre(start, end, n_nodes)
         k = self.components(nodes, self.slice_width).stiffness
@@ -378,7 +461,7 @@ class MeshStiffness(eqx.Module):
         for f in self.tooth_faults:
             share = 1.0 if f.tooth is None else 1.0 / p.teeth[f.member_index]
             total = total + share * self._fault_mean_change(f, n_nodes) / p.pitch_angle[0]
-        return self._checked(total)
+        return self._checked(self.direction_factor * total)
 
     def _fault_mean_change(self, fault, n_nodes: int) -> Float[Array, ""]:
         """∫_window Σ_slices (k_faulty − k_healthy) dθ_loc, split at the fault's edges."""

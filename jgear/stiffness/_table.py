@@ -6,7 +6,9 @@ Each tooth's compliance is interpolated by a cubic Hermite with the slopes of a 
 by interpax when the table is built. The contact width a pit removes and the flank gaps of profile deviations are
 cheap closed forms that jump or kink (pit edges, relief start), so they are evaluated exactly from the mesh's faults
 instead of interpolated. The pairs are combined in series and parallel as :class:`MeshStiffness` does, with the loaded
-contact when there are gaps. Pair n
+contact when there are gaps; the helical options of the mesh (load-dependent Hertz, foundation coupling, direction)
+are applied as :class:`MeshStiffness` applies them, and ``contacts`` returns the effective (transverse) slice
+stiffnesses at the mesh's static load. Pair n
 meets pinion tooth n mod z₁ and gear tooth n mod z₂.
 """
 
@@ -19,6 +21,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ._contact import share_load
+from ._helical import slice_stiffness
 from ._mesh import MeshStiffness, candidate_pairs
 
 
@@ -68,8 +71,20 @@ class MeshStiffnessTable(eqx.Module):
         )
         left = self.slice_width - self.mesh.contact_losses(local, (rp, rg))
         touching = inside & (left > 0.0)
-        hertz = self.hertz * (self.slice_width / jnp.where(touching, left, 1.0))
-        k = jnp.where(touching, 1.0 / (hertz + c), 0.0)
+        if self.mesh.plain:
+            hertz = self.hertz * (self.slice_width / jnp.where(touching, left, 1.0))
+            k = jnp.where(touching, 1.0 / (hertz + c), 0.0)
+        else:  # helical options: the foundation part is a closed form, evaluated exactly
+            p = self.mesh.pair
+            found = self.mesh.foundation.compliance(
+                p.contact_angle(x), p.half_tooth_angle_base, p.base_radius, p.root_radius, p.root_fillet_angle,
+                p.bore_radius, p.young, self.slice_width,
+            ).sum(-1)
+            k = slice_stiffness(
+                c, found, self.hertz, self.slice_width, left, touching,
+                hertz=self.mesh.hertz, coupling=self.mesh.foundation_coupling, n_slices=self.mesh.n_slices,
+                load=self.mesh.load, young=p.young, base_helix_angle=p.base_helix_angle,
+            )
         return k, self.mesh.gaps(local, (rp, rg))
 
     def jump_angles(self, theta_max: float) -> np.ndarray:
@@ -85,9 +100,9 @@ class MeshStiffnessTable(eqx.Module):
         """Mesh stiffness (N/m) at pinion angle θ (rad); with profile deviations the loaded-contact effective one."""
         k, gap = self.contacts(theta)
         if not self.mesh.deviations:
-            return k.sum((-1, -2))
+            return self.mesh.direction_factor * k.sum((-1, -2))
         shape = k.shape[:-2] + (-1,)
-        return share_load(k.reshape(shape), gap.reshape(shape), self.mesh.load).stiffness
+        return self.mesh.direction_factor * share_load(k.reshape(shape), gap.reshape(shape), self.mesh.load).stiffness
 
 
 def tabulate(mesh: MeshStiffness, n_nodes: int = 129) -> MeshStiffnessTable:

@@ -157,7 +157,14 @@ class BatchRunner:
                             f"(duration >= {3 / slowest + 1 / spec.sample_rate:.4g} s)")
         if spec.sample_rate <= 2 * fp_max * z1:
             raise CaseError(f"sweep.sample_rate: must exceed twice the mesh frequency ({2 * fp_max * z1:g} Hz)")
-        self.R = spec.oversampling
+        self.R = spec.oversampling if spec.oversampling != "auto" else self.auto_oversampling()
+        if spec.steps_per_sample == "auto":
+            self.steps = 1
+        elif spec.steps_per_sample % self.R:
+            raise CaseError(f"sweep.steps_per_sample: must be a multiple of the oversampling ({self.R}), "
+                            f"got {spec.steps_per_sample}")
+        else:
+            self.steps = spec.steps_per_sample // self.R
         known = self._channels()
         if spec.channel not in known:
             raise CaseError(f"sweep.channel: unknown channel {spec.channel!r}; known: {', '.join(sorted(known))}")
@@ -184,12 +191,24 @@ class BatchRunner:
         self.batch = spec.batch_size
         self._fn = None
         self._grids: dict[float, object] = {}
-        self._width = max(self._grid(v).times.shape[-1] for v in (min(spec.speed_rpm), max(spec.speed_rpm))) + 1
+        self._width = max(self.grid(v).times.shape[-1] for v in (min(spec.speed_rpm), max(spec.speed_rpm))) + 1
+
+    def auto_oversampling(self) -> int:
+        """The smallest power of two R >= 2 with R × sample_rate >= 4 × the highest natural frequency of the model
+        (at the mean mesh stiffness). The solution's content above the internal Nyquist frequency R·fs/2 folds onto
+        the record before the anti-alias filter can remove it; at R·fs = 25.6 kHz the 23/84 pair (highest mode
+        13 kHz) folded the 26th mesh harmonic onto pinion order 25 at 2465 rpm (a healthy sideband level of 0.055
+        instead of 0.0007)."""
+        from ..dynamics import natural_frequencies
+
+        f_max = float(np.max(natural_frequencies(self.sm.model).frequencies))
+        return max(2, int(2 ** math.ceil(math.log2(4.0 * f_max / self.spec.sample_rate))))
 
     def _channels(self):
         return jax.eval_shape(self.sm.model.channels, jnp.zeros(1), jnp.zeros((1, self.sm.model.initial_state().size)))
 
-    def _grid(self, rpm: float):
+    def grid(self, rpm: float):
+        """The jump-aligned step grid of a case at ``rpm`` (cached per speed)."""
         from ..dynamics import aligned_grid
 
         if rpm not in self._grids:
@@ -202,10 +221,16 @@ class BatchRunner:
             if len(self._grids) > 64:  # a Latin hypercube has a speed per case: keep a few
                 self._grids.pop(next(iter(self._grids)))
             self._grids[rpm] = aligned_grid(self.t0 + np.arange(self.n_int) / rate, rate,
-                                            spec.steps_per_sample // self.R, jumps)
+                                            self.steps, jumps)
         return self._grids[rpm]
 
-    def _case_fn(self):
+    def case_function(self, solver=None):
+        """The per-case function ``one(kind, severity, rpm, torque, index, grid) -> outputs dict`` that the sweep
+        vmaps: model → solve → acquisition chain (decimation, sensor noise seeded by ``index``) → TSA per shaft →
+        order spectra, indicators, sidebands. It is differentiable in ``severity``, ``rpm`` and ``torque`` (a
+        differentiable layer: ``jax.grad`` of a loss on its outputs reaches the fault size). ``solver``: a diffrax solver
+        (default Dopri8); forward-mode derivatives (``jax.jvp``, ``jax.jacfwd``) need one whose stage loop supports
+        them, e.g. ``diffrax.Dopri8(scan_kind="bounded")``."""
         from ..dynamics import simulate
 
         spec, sm, n_kinds = self.spec, self.sm, len(self.spec.kinds)
@@ -217,7 +242,8 @@ class BatchRunner:
             speed = rpm * (2 * jnp.pi / 60)
             model = sm.case_model(sev, speed, torque)
             rate = self.R * spec.sample_rate
-            r = simulate(model, self.n_int / rate, rate, self.t0, grid=grid, throw=False, channels=(self.source,))
+            r = simulate(model, self.n_int / rate, rate, self.t0, grid=grid, throw=False, channels=(self.source,),
+                         solver=solver)
             x = signals.decimate(r.channels[self.source], self.filt, self.R)  # the acquisition chain
             x = x - x.mean()
             if math.isfinite(spec.noise_snr_db):
@@ -245,7 +271,7 @@ class BatchRunner:
 
     def _compiled(self):
         if self._fn is None:
-            batched = jax.vmap(self._case_fn())
+            batched = jax.vmap(self.case_function())
             if len(self.devices) > 1:
                 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
@@ -267,7 +293,7 @@ class BatchRunner:
         size = self.padded_size()
         idx = np.concatenate([indices, np.repeat(indices[-1:], size - indices.size)])
         c = self.cases
-        grids = [self._grid(float(c["speed_rpm"][i])) for i in idx]
+        grids = [self.grid(float(c["speed_rpm"][i])) for i in idx]
         grid = stack_grids(grids)
         self._width = max(self._width, grid.times.shape[-1])  # wider than estimated: one more compile
         grid = _pad_grid(grid, self._width)

@@ -15,9 +15,13 @@ sample_rate = 51200.0           # Hz
 channel = "pinion_y_acceleration"
 noise_snr_db = 30.0             # sensor noise: white, this SNR against the case's own signal RMS ("inf": none)
 batch_size = 16                 # cases per jitted batch (the unit of work and of a store chunk)
-steps_per_sample = 2            # the jump-aligned fixed-step solver: steps per output sample
-oversampling = 2                # the model is sampled at this × sample_rate, then decimated by a linear-phase
-                                # anti-alias FIR (an acceleration from the sampled velocity: signals._acquisition)
+oversampling = "auto"           # the model is sampled at R × sample_rate, then decimated by a linear-phase
+                                # anti-alias FIR (an acceleration from the sampled displacement:
+                                # signals._acquisition); "auto": the smallest power of two >= 2 with
+                                # R × sample_rate >= 4 × the model's highest natural frequency (what the solution
+                                # holds above the internal Nyquist frequency folds onto the record's orders)
+steps_per_sample = "auto"       # the jump-aligned fixed-step solver: steps per output sample, a multiple of R
+                                # ("auto": R, one step per internal sample)
 
 [[kind]]
 name = "healthy"                # no fault: severity 0
@@ -50,7 +54,7 @@ from ..errors import CaseError
 
 _SWEEP_KEYS = {
     "design": "grid", "samples": 16, "seed": 0, "speed_rpm": None, "torque": None, "duration": 1.0,
-    "transient": 0.05, "sample_rate": 51200.0, "channel": "pinion_y_acceleration", "noise_snr_db": 30.0, "batch_size": 16, "steps_per_sample": 2, "oversampling": 2,
+    "transient": 0.05, "sample_rate": 51200.0, "channel": "pinion_y_acceleration", "noise_snr_db": 30.0, "batch_size": 16, "steps_per_sample": "auto", "oversampling": "auto",
 }
 _KIND_KEYS = ("name", "fault", "severity", "levels")
 
@@ -198,11 +202,13 @@ def parse_sweep(text: str, source: str = "<sweep>", base: Path | None = None) ->
         _positive(s, key)
         s[key] = float(s[key])
     for key in ("samples", "batch_size", "steps_per_sample", "oversampling"):
+        if key in ("steps_per_sample", "oversampling") and s[key] == "auto":
+            continue
         _positive(s, key, integer=True)
     s["noise_snr_db"] = float(_positive(s, "noise_snr_db", allow_inf=True))
     if isinstance(s["seed"], bool) or not isinstance(s["seed"], int) or s["seed"] < 0:
         raise CaseError(f"sweep.seed: must be an integer >= 0, got {s['seed']!r}")
-    if s["steps_per_sample"] % s["oversampling"]:
+    if "auto" not in (s["steps_per_sample"], s["oversampling"]) and s["steps_per_sample"] % s["oversampling"]:
         raise CaseError(f"sweep.steps_per_sample: must be a multiple of sweep.oversampling ({s['oversampling']}), "
                         f"got {s['steps_per_sample']}")
     if not isinstance(s["channel"], str):

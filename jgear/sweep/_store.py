@@ -68,6 +68,7 @@ def _template(runner: BatchRunner):
         "sample_rate_hz": spec.sample_rate, "duration_s": spec.duration, "noise_snr_db": spec.noise_snr_db,
         "teeth": list(runner.sm.teeth), "kinds": [k.name for k in spec.kinds],
         "severity_keys": [k.severity or "" for k in spec.kinds],
+        "oversampling": runner.R, "solver_steps_per_sample": runner.R * runner.steps,
         "indicators": "Zakrajsek, Townsend & Decker 1993 (NASA TM-105950); Lebold et al. 2000",
     })
     return ds
