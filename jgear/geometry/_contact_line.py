@@ -31,7 +31,7 @@ from ._pair import GearPair
 
 def contact_line_length(pair: GearPair, theta_loc: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
     """Contact-line length L (m) of one tooth pair at local pinion angle θ_loc (rad, relative to the instant its
-    front-face transverse section passes the pitch point, as in :class:`~jgear.stiffness.MeshStiffness`).
+    front-face transverse section passes the pitch point, as MeshStiffness does).
 
     Example:
         >>> p = GearPair((34, 52), 2e-3, math.radians(20), 0.012, math.radians(15))
