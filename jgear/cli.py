@@ -275,10 +275,71 @@ def cmd_update(args) -> int:
     return 0
 
 
+def cmd_diagnose(args) -> int:
+    """Find the cause behind a measured record (issue #7): write the discovery report (JSON) and, with --report, a
+    Markdown report with its two PNG figures next to it; all or nothing."""
+    import jax
+    import jax.numpy as jnp
+
+    from .discovery._record import read_record, record_settings
+    from .discovery._report import plot_diagnosis, report_json, report_markdown, summary_line
+    from .io import load_case
+    from .updating._report import Staged
+
+    case = load_case(args.case)
+    settings = record_settings(case)  # the [record] keys first: cheap, before the model is built
+    out = Path(args.out)
+    outputs = {"--out": out}
+    if args.report:
+        report = Path(args.report)
+        figures = {"spectrum": f"{report.stem}_spectrum.png", "tsa": f"{report.stem}_tsa.png"}
+        outputs.update({"--report": report, "the spectrum figure": report.parent / figures["spectrum"],
+                        "the TSA figure": report.parent / figures["tsa"]})
+    taken = {Path(args.case).resolve(): "the case file", settings.file.resolve(): "the record file"}
+    for what, path in outputs.items():
+        if path.resolve() in taken:
+            raise JGearError(f"{what}: {path} would overwrite {taken[path.resolve()]}")
+        taken[path.resolve()] = what
+    mesh, faults = build_mesh(case)
+    model = build_model(case, mesh, faults)
+    known = jax.eval_shape(model.channels, jnp.zeros(1), jnp.zeros((1, model.initial_state().size)))
+    record = read_record(case, known)
+
+    from .discovery import diagnose
+
+    diagnosis = diagnose(case, record)
+    text = report_json(diagnosis)
+    new_dirs = sorted({p for path in outputs.values() for p in [path.parent.resolve(), *path.parent.resolve().parents]
+                       if not p.exists()}, key=lambda p: -len(p.parts))  # made by the staging; removed on failure
+    staged = Staged()
+    try:
+        try:
+            staged.path(out).write_text(text)
+            if args.report:
+                plot_diagnosis(diagnosis, staged.path(outputs["the spectrum figure"]),
+                               staged.path(outputs["the TSA figure"]))
+                title = f"Diagnosis of {Path(settings.file).name}: {Path(args.case).name}"
+                staged.path(report).write_text(report_markdown(diagnosis, figures, title))
+            staged.commit()
+        except OSError as e:
+            raise JGearError(f"{e.filename or args.out}: cannot write the report ({e.strerror or e}); nothing "
+                             f"written") from None
+    except BaseException:
+        staged.discard()
+        for folder in new_dirs:
+            if folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
+        raise
+    print(f"wrote {args.out}: {summary_line(diagnosis)}" + (f"; report {args.report}" if args.report else ""))
+    return 0
+
+
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
-    run_demo(Path(args.out))
+    if not args.record_duration > 0:
+        raise JGearError(f"--record-duration: must be > 0, got {args.record_duration:g}")
+    run_demo(Path(args.out), record_duration=args.record_duration)
     return 0
 
 
@@ -320,8 +381,17 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--sample-rate", type=float, default=51200.0, help="Hz (default 51200)")
     u.add_argument("--transient", type=float, default=0.01, help="discarded start of the report's simulation, s")
     u.set_defaults(func=cmd_update)
+    g = sub.add_parser("diagnose", help="find the cause behind the case's measured [record]: the discovery report")
+    g.add_argument("case", help="case file (TOML) with a [record] table naming the measured CSV")
+    g.add_argument("--out", required=True, help="discovery report (JSON): cause, member, tooth, parameters, gain, "
+                   "candidates")
+    g.add_argument("--report", help="optional Markdown report; its PNG figures <stem>_spectrum.png and <stem>_tsa.png "
+                   "are written next to it")
+    g.set_defaults(func=cmd_diagnose)
     d = sub.add_parser("demo", help="the main job on the built-in example, with figures")
     d.add_argument("--out", default="jgear-demo", help="folder for the figures and tables (default ./jgear-demo)")
+    d.add_argument("--record-duration", type=float, default=1.0,
+                   help="seconds of the built-in example record the demo diagnoses (default 1)")
     d.set_defaults(func=cmd_demo)
     return parser
 

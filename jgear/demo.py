@@ -13,8 +13,59 @@ from .faults import RootCrack
 from .stiffness import MeshStiffness, iso6336_stiffness
 
 
-def run_demo(out: Path, per_pitch: int = 64) -> dict:
-    """Compute, plot and summarise the healthy mesh stiffness of the example pair; returns the numbers."""
+EXAMPLE_RECORD = {"pinion_speed_rpm": 3000.0, "pinion_torque": 20.0, "crack_tooth": 7, "crack_depth": 1.2e-3,
+                  "damping_ratio": 0.065, "gain": 1.15, "snr_db": 28.0, "seed": 7}
+
+
+def example_record(out: Path, duration: float = 1.0, sample_rate: float = 51200.0) -> Path:
+    """Write the built-in example record and its case file into ``out``; returns the case path.
+
+    The "measurement": the example pair at 3000 rpm and 20 N m with a 1.2 mm root crack on pinion tooth 7, a mesh
+    damping ratio of 0.065 (the case says 0.05), a sensor gain of 1.15 and white noise at 28 dB SNR, simulated by
+    jgear's 6-DOF model at 8 × the sample rate (Dopri8 on a jump-aligned grid) and passed through the acquisition
+    filter. The case file knows none of this: it holds the healthy design and the ``[record]`` table."""
+    import dataclasses
+
+    import tomllib
+
+    import tomli_w
+
+    from . import signals
+    from .cli import build_mesh, build_model
+    from .dynamics import simulate
+
+    e = EXAMPLE_RECORD
+    case = load_case(example_case_path())
+    truth = dataclasses.replace(
+        case, operating={**case.operating, "pinion_speed_rpm": e["pinion_speed_rpm"],
+                         "pinion_torque": e["pinion_torque"], "mesh_damping_ratio": e["damping_ratio"]},
+        faults=[{"kind": "crack", "member": "pinion", "tooth": e["crack_tooth"], "depth": e["crack_depth"]}])
+    mesh, faults = build_mesh(truth)
+    model = build_model(truth, mesh, faults)
+    factor = 8
+    filt = signals.acquisition_filter(sample_rate, factor, 2)
+    n = int(round(duration * sample_rate))
+    n_int = factor * (n - 1) + filt.size
+    start = 0.05  # s of start-up discarded
+    r = simulate(model, n_int / (factor * sample_rate), factor * sample_rate, start, steps_per_sample=1,
+                 channels=("pinion_y_displacement",))
+    x = np.asarray(signals.decimate(r.channels["pinion_y_displacement"], filt, factor)) * e["gain"]
+    rng = np.random.default_rng(e["seed"])
+    x = x + rng.normal(size=x.size) * np.sqrt(np.mean(x**2)) * 10 ** (-e["snr_db"] / 20)
+    t = start + (filt.size // 2) / (factor * sample_rate) + np.arange(x.size) / sample_rate
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "record.csv", {"time": t, "pinion_y_acceleration": x})
+    doc = tomllib.loads(example_case_path().read_text())
+    doc["operating"] = {"pinion_speed_rpm": e["pinion_speed_rpm"], "pinion_torque": e["pinion_torque"]}
+    doc["record"] = {"file": "record.csv", "sample_rate": sample_rate, "channel": "pinion_y_acceleration"}
+    path = out / "diagnose_case.toml"
+    path.write_text("# jgear demo: the example pair with a measured record (its cause hidden)\n" + tomli_w.dumps(doc))
+    return path
+
+
+def run_demo(out: Path, per_pitch: int = 64, record_duration: float = 1.0) -> dict:
+    """Compute, plot and summarise the healthy mesh stiffness of the example pair, its response, and a diagnosis of
+    the built-in example record; returns the numbers."""
     from .plotting import plot_demo
 
     case = load_case(example_case_path())
@@ -89,4 +140,16 @@ def run_demo(out: Path, per_pitch: int = 64) -> dict:
         f"  wrote {out / 'tvms.csv'}, {out / 'tvms_crack.csv'}, {out / 'mesh_stiffness.png'} and {out / 'response.png'}",
     ]
     print("\n".join(lines))
+    # the discovery: diagnose the built-in example record (a hidden cause) against the healthy design
+    from .cli import main as cli_main
+
+    case_path = example_record(out, record_duration)
+    print(f"  diagnosing the built-in example record {out / 'record.csv'} ({record_duration:g} s at 51.2 kHz, its "
+          "cause hidden from the case file) ...", flush=True)
+    if cli_main(["diagnose", str(case_path), "--out", str(out / "report.json"), "--report", str(out / "report.md")]):
+        raise RuntimeError("jgear demo: the diagnosis of the example record failed")
+    import json
+
+    result["diagnosis"] = json.loads((out / "report.json").read_text())
+    print("  " + result["diagnosis"]["conclusion"])
     return result

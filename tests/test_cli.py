@@ -84,8 +84,18 @@ def test_console_script_exit_code(tmp_path):
 
 
 def test_demo_runs(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path / "demo")]) == 0
+    import json
+
+    from jgear.demo import EXAMPLE_RECORD
+
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--record-duration", "0.5"]) == 0
     text = capsys.readouterr().out
+    # the demo ends with the diagnosis of its example record: the hidden crack found, located and sized
+    report = json.loads((tmp_path / "demo" / "report.json").read_text())
+    assert (report["cause"], report["member"], report["tooth"]) == ("tooth_crack", "pinion", EXAMPLE_RECORD["crack_tooth"])
+    assert abs(report["parameters"]["depth"] / EXAMPLE_RECORD["crack_depth"] - 1) < 0.2 and report["gain"] > 0
+    assert (tmp_path / "demo" / "report.md").exists() and (tmp_path / "demo" / "report_spectrum.png").exists()
+    assert "most likely cause" in text
     assert "ISO 6336-1" in text and "mesh frequency" in text
     assert (tmp_path / "demo" / "mesh_stiffness.png").exists()
     assert (tmp_path / "demo" / "response.png").stat().st_size > 1000

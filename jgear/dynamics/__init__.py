@@ -10,6 +10,7 @@ from ._four_inertia import (
 )
 from ._linear import Modes as Modes, linearised as linearised, natural_frequencies as natural_frequencies
 from ._mesh_interface import ConstantStiffness as ConstantStiffness, MeshInterface as MeshInterface, backlash as backlash
+from ._modulated_mesh import ModulatedMesh as ModulatedMesh
 from ._ehl_friction import MixedEHLFriction as MixedEHLFriction, hertz_line_pressure as hertz_line_pressure, xu_kahraman as xu_kahraman
 from ._helical_housing import (
     HelicalHousingSystem as HelicalHousingSystem,

@@ -57,13 +57,23 @@ class MeshStiffnessTable(eqx.Module):
         theta_loc, _ = candidate_pairs(theta, self.window[0], self.pitch, self.max_pairs)
         return theta_loc[..., None] - self.offsets
 
-    def contacts(self, theta: Float[ArrayLike, "..."]) -> tuple[Float[Array, "... P S"], Float[Array, "... P S"]]:
-        """(stiffness, gap) of every slice of the candidate pairs at pinion angle θ; stiffness 0 out of contact."""
-        theta_loc, n = candidate_pairs(theta, self.window[0], self.pitch, self.max_pairs)
+    def contacts(self, theta: Float[ArrayLike, "..."], start_shift: Float[ArrayLike, "..."] = 0.0
+                 ) -> tuple[Float[Array, "... P S"], Float[Array, "... P S"]]:
+        """(stiffness, gap) of every slice of the candidate pairs at pinion angle θ; stiffness 0 out of contact.
+        ``start_shift`` (rad of pinion angle, broadcast with θ) moves the start of contact of every pair: a change
+        Δa of the centre distance moves the point where the line of action meets the gear's tip circle by
+        Δa / sin α_t, i.e. the engagement by Δa / (r_b1 sin α_t) (later as the centres move apart), while the end
+        of contact at the pinion tip stays. A negative shift (earlier engagement) extends the first tabulated
+        compliance. 0 is the nominal mesh, bit for bit."""
+        shift = jnp.asarray(start_shift, dtype=float)
+        # an earlier engagement needs the candidate pairs counted from the earlier start (the max_pairs newest pairs
+        # still reach the end of contact while |shift| < max_pairs·pitch − window length: 0.1 rad for 23/84)
+        theta_loc, n = candidate_pairs(theta, self.window[0] + jnp.minimum(shift, 0.0), self.pitch, self.max_pairs)
         local = theta_loc[..., None] - self.offsets  # (..., P, S)
         n = jnp.broadcast_to(n[..., None], local.shape)
         slc = jnp.broadcast_to(jnp.arange(self.offsets.size), local.shape)
-        inside = (local >= self.window[0]) & (local < self.window[1])
+        start = self.window[0] + shift[..., None, None]
+        inside = (local >= start) & (local < self.window[1])
         x = jnp.clip(local, self.window[0], self.window[1])
         rp, rg = n[..., 0] % self.teeth[0], n[..., 0] % self.teeth[1]
         c = self._row(self.pinion, self.pinion_slope, rp[..., None], slc, x) + self._row(

@@ -1,0 +1,111 @@
+"""Measurement and simulation processed alike: complex order spectra of the TSA per shaft, their noise, the misfit.
+
+Both sides are reduced to the complex Fourier coefficients c_s(o) of the shaft-s time-synchronous average at the
+integer orders o of the shaft inside the acquisition filter's flat band, with the phase referred to the design's
+t = 0 (pinion tooth 0 at the pitch point): x(t) ≈ Σ_o c_s(o) e^{i 2π o f_s t}.
+
+- The record is split into two halves, A (fitted) and B (held out); each gives its own TSA per shaft.
+- The noise variance of one half's coefficient, σ²_s(o), comes from the difference of the halves (what is synchronous
+  cancels; sensor noise and the other shaft's unaveraged content remain), smoothed over neighbouring orders.
+- A model whose response repeats with member m's revolution gives c_m(o) directly from one simulated revolution; on
+  the other shaft s only the common orders survive the TSA (z₁, z₂ coprime: the mesh harmonics o = k z_s, the same
+  phasor as order k z_m of m), the rest averages to zero (its unaveraged remainder is in σ²).
+- The misfit of a half is χ² = Σ_s Σ_o |X_s(o) − g M_s(o)|² / w_s(o), with w = σ² + (ε |X̄|)²: ε is the relative
+  error floor of any model against a real gearbox (discretisation, unmodelled detail), so that a mismatch below it
+  is not taken as evidence. The sensor gain g is profiled out in closed form.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from .. import signals
+from ..errors import CaseError
+
+SHAFTS = ("pinion", "gear")
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """Numerical choices of a diagnosis. ``passband``: fraction of the sample rate up to which the record's
+    anti-alias filter is flat (compared up to there); ``low_hz``: below this nothing is compared (sensor roll-off);
+    ``model_error``: ε, the relative error floor of the model; ``transient``: simulated and discarded before the
+    periodic window (s); ``smooth``: half width (orders) of the noise-variance smoothing; ``solver``: "tsit5" (5th
+    order, 7 stages) or "dopri8" on the fixed grid (forward-mode capable, for the fits' Jacobians)."""
+
+    passband: float = 0.35
+    low_hz: float = 10.0
+    model_error: float = 0.1
+    transient: float = 0.02
+    smooth: int = 12
+    solver: str = "tsit5"
+
+
+@dataclasses.dataclass(frozen=True)
+class Features:
+    """The measured side: per shaft, the compared orders and the complex TSA coefficients of halves A and B."""
+
+    orders: dict  # shaft -> int array (K,)
+    a: dict  # shaft -> complex (K,)
+    b: dict
+    sigma2: dict  # shaft -> (K,) variance of one half's coefficient
+    weight: dict  # shaft -> (K,) w = σ² + (ε |X̄|)²
+    shaft_hz: dict
+    teeth: dict
+    revs: dict  # shaft -> revolutions per half
+    spr: dict
+
+
+def _smooth(v: np.ndarray, half: int) -> np.ndarray:
+    k = np.ones(2 * half + 1)
+    num = np.convolve(v, k, mode="same")
+    den = np.convolve(np.ones_like(v), k, mode="same")
+    return num / den
+
+
+def measure(values: np.ndarray, sample_rate: float, t0: float, pinion_hz: float, teeth: tuple[int, int],
+            settings: Settings) -> Features:
+    """The measured features of a record ``values`` (its first sample at time ``t0`` s) at pinion speed
+    ``pinion_hz``."""
+    x = np.asarray(values, dtype=float)
+    x = x - x.mean()
+    n = x.size // 2
+    halves = ((x[:n], t0), (x[n: 2 * n], t0 + n / sample_rate))
+    z1, z2 = teeth
+    shaft_hz = {"pinion": pinion_hz, "gear": pinion_hz * z1 / z2}
+    out = {k: {} for k in ("orders", "a", "b", "sigma2", "weight", "revs", "spr")}
+    for s, z in zip(SHAFTS, teeth):
+        f = shaft_hz[s]
+        spr = int(2 ** math.ceil(math.log2(sample_rate / f)))
+        revs = int(math.floor((n - 1) * f / sample_rate))
+        if revs < 1:
+            raise CaseError(f"record: {x.size / sample_rate:.4g} s holds {2 * (n - 1) * f / sample_rate:.2f} "
+                            f"revolutions of the {s}; the diagnosis compares two halves of at least one each "
+                            f"(record >= {2 / f + 2 / sample_rate:.4g} s)")
+        o_max = min(spr // 2 - 1, int(math.floor(settings.passband * sample_rate / f)))
+        orders = np.arange(max(1, int(math.ceil(settings.low_hz / f))), o_max + 1)
+        coef = []
+        for xh, th in halves:
+            angle = 2 * np.pi * f * np.arange(xh.size) / sample_rate
+            tsa = np.asarray(signals.resample_by_angle(jnp.asarray(xh), jnp.asarray(angle), spr, revs, 0.0,
+                                                       sample_rate).mean(0))
+            c = np.fft.rfft(tsa)[orders] / spr
+            coef.append(c * np.exp(-2j * np.pi * orders * f * th))  # phase referred to t = 0
+        d2 = np.abs(coef[0] - coef[1]) ** 2
+        # the synchronous part cancels in the difference; exclude the mesh harmonics' bins, where a slowly varying
+        # mesh (speed fluctuation, nonlinearity) leaves more than noise, from the smoothing of their neighbours
+        mesh = orders % z == 0
+        sigma2 = _smooth(np.where(mesh, 0.0, d2), settings.smooth) / np.maximum(
+            _smooth(np.where(mesh, 0.0, 1.0), settings.smooth), 1e-12) / 2.0
+        sigma2 = np.maximum(sigma2, 1e-30 + 1e-12 * np.median(sigma2))
+        mean = 0.5 * (coef[0] + coef[1])
+        out["orders"][s], out["a"][s], out["b"][s] = orders, coef[0], coef[1]
+        out["sigma2"][s] = sigma2
+        out["weight"][s] = sigma2 + (settings.model_error * np.abs(mean)) ** 2
+        out["revs"][s], out["spr"][s] = revs, spr
+    return Features(out["orders"], out["a"], out["b"], out["sigma2"], out["weight"], shaft_hz,
+                    {"pinion": z1, "gear": z2}, out["revs"], out["spr"])

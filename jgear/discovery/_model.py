@@ -1,0 +1,185 @@
+"""The model side of a diagnosis: the case's 6-DOF pair, its periodic response, the nuisance parameters.
+
+A model whose faults sit on one member repeats with that member's revolution (the other member is healthy), so one
+simulated revolution after a start-up transient gives its whole TSA spectrum (:mod:`._compare`). The simulation runs
+on a jump-aligned fixed grid at ≥ 4 × the highest natural frequency (the sampled solution must not fold its
+resonant content into the band), of the smooth displacement channel; an acceleration channel is its second
+derivative in the order domain.
+"""
+
+from __future__ import annotations
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from ._compare import SHAFTS, Features, Settings
+
+NUISANCES = ("damping_ratio", "stiffness_scale")
+_SOLVERS = {"dopri8": diffrax.Dopri8(scan_kind="bounded"), "tsit5": diffrax.Tsit5(scan_kind="bounded")}
+_DAMPING_STEP = 0.5  # ξ = ξ₀ exp(0.5 ν₀): one unit of ν₀ is a factor 1.65
+_SCALE_STEP = 0.05  # k ← k exp(0.05 ν₁): one unit of ν₁ is 5 % of mesh stiffness
+
+
+class Simulator(eqx.Module):
+    """The baseline model of a case and how to simulate one revolution of either member (a pytree: jit-cached
+    across diagnoses of equal shapes)."""
+
+    model: eqx.Module  # BendingTorsionPair with a ModulatedMesh
+    mesh: eqx.Module  # the case's MeshStiffness (its faults; the load set, for profile deviations)
+    grids: tuple  # StepGrid per member
+    n: tuple[int, int] = eqx.field(static=True)  # samples of one revolution per member
+    rate: tuple[float, float] = eqx.field(static=True)
+    shaft_hz: tuple[float, float] = eqx.field(static=True)
+    teeth: tuple[int, int] = eqx.field(static=True)
+    transient: float = eqx.field(static=True)
+    source: str = eqx.field(static=True)
+    derivative: int = eqx.field(static=True)
+    solver: object = eqx.field(static=True)  # diffrax solver; forward-mode capable (the fits' Jacobians)
+
+    def nuisance(self, model, nu: Float[Array, "2"]):
+        """``model`` with the nuisance parameters ν applied (ν = 0: the case's values)."""
+        xi = self.model.damping_ratio * jnp.exp(_DAMPING_STEP * nu[0])
+        scale = jnp.exp(_SCALE_STEP * nu[1])
+        return eqx.tree_at(lambda m: (m.damping_ratio, m.mesh.stiffness.scale), model, (xi, scale))
+
+    def nuisance_values(self, nu) -> dict:
+        nu = np.asarray(nu, dtype=float)
+        return {"damping_ratio": float(self.model.damping_ratio) * math.exp(_DAMPING_STEP * nu[0]),
+                "stiffness_scale": math.exp(_SCALE_STEP * nu[1])}
+
+    def grid(self, member: str, shift=None):
+        """The jump-aligned step grid of one revolution of ``member`` (NumPy, outside jit), with every engagement
+        moved by ``shift(θ)`` (rad of pinion angle at the nominal engagement angle θ) when given: a cause that moves
+        the engagement instants (a centre-distance change) gets steps that land on them, so its response is smooth
+        in its parameters. Every grid is padded to one width (one compiled solve)."""
+        from ..dynamics import aligned_grid
+
+        i = SHAFTS.index(member)
+        n, rate = self.n[i], self.rate[i]
+        ts = self.transient + np.arange(n) / rate
+        t1 = ts[-1] + 1.0 / rate
+        table = self.model.mesh.stiffness.table
+        w0, w1, pitch = (float(v) for v in (table.window[0], table.window[1], table.pitch))
+        speed = float(self.model.speed)
+        offsets = np.asarray(table.offsets, dtype=float)
+        k = np.arange(-4, int(math.ceil(speed * t1 / pitch)) + 4)
+        start = (w0 + k[None, :] * pitch + offsets[:, None]).ravel()
+        end = (w1 + k[None, :] * pitch + offsets[:, None]).ravel()
+        if shift is not None:
+            start = start + shift(start)
+        angles = np.concatenate([start, end])
+        jumps = np.unique(angles[(angles > 0) & (angles < speed * t1)]) / speed
+        return aligned_grid(ts, rate, 1, jumps, width=4)
+
+    def spectrum(self, model, member: str):
+        """(complex spectrum of one revolution of ``member`` at its orders 0 … n/2, phase referred to t = 0,
+        solver result code) of ``model``'s recorded channel."""
+        from ..dynamics import simulate
+
+        i = SHAFTS.index(member)
+        n, rate, f = self.n[i], self.rate[i], self.shaft_hz[i]
+        r = simulate(model, n / rate, rate, self.transient, grid=self.grids[i], throw=False, channels=(self.source,),
+                     solver=self.solver)
+        q = jnp.arange(n // 2 + 1)
+        w = 2j * jnp.pi * q * f
+        c = jnp.fft.rfft(r.channels[self.source]) / n * jnp.exp(-w * self.transient) * w ** self.derivative
+        return c, r.result
+
+
+def build_simulator(case, features: Features, sample_rate: float, channel: str, settings: Settings) -> Simulator:
+    """The diagnosis' :class:`Simulator` for a case (its faults are part of the baseline)."""
+    from ..cli import build_mesh, build_model
+    from ..dynamics import MeshInterface, ModulatedMesh, aligned_grid, natural_frequencies
+
+    mesh, faults = build_mesh(case)
+    if mesh.load is None:  # profile-deviation candidates need the static load
+        torque = float(case.operating["pinion_torque"])
+        mesh = eqx.tree_at(lambda m: m.load, mesh, jnp.asarray(torque / float(case.pair.base_radius[0])),
+                           is_leaf=lambda x: x is None)
+    model = build_model(case, mesh, faults)
+    z1, z2 = (int(z) for z in case.pair.teeth)
+    table = model.mesh.stiffness
+    stiffness = ModulatedMesh(table, ratio=z2 / z1)
+    model = eqx.tree_at(lambda m: m.mesh, model, MeshInterface(stiffness, z2 / z1, model.mesh.half_backlash,
+                                                              model.mesh.errors))
+    source, derivative = channel, 0
+    for d, stem in ((2, "_displacement"), (1, "_velocity")):
+        base = channel.replace("_acceleration", stem)
+        if channel.endswith("_acceleration"):
+            source, derivative = base, d
+            break
+    f_max = float(np.max(natural_frequencies(model).frequencies))
+    need = max(4.0 * f_max, 2.5 * settings.passband * sample_rate)
+    shaft_hz = (features.shaft_hz["pinion"], features.shaft_hz["gear"])
+    ns, rates = [], []
+    for f in shaft_hz:
+        n = int(2 ** math.ceil(math.log2(need / f)))
+        ns.append(n)
+        rates.append(n * f)
+    sim = Simulator(model, mesh, (None, None), tuple(ns), tuple(rates), shaft_hz, (z1, z2), settings.transient,
+                    source, derivative, _SOLVERS[settings.solver])
+    return eqx.tree_at(lambda s: s.grids, sim, tuple(sim.grid(m) for m in SHAFTS), is_leaf=lambda x: x is None)
+
+
+class Data(eqx.Module):
+    """The measured features as arrays (a pytree): per shaft the halves' coefficients and weights, and per
+    (model member, shaft) where each compared order reads the member's spectrum."""
+
+    a: tuple
+    b: tuple
+    weight: tuple
+    index: tuple  # [member][shaft] int arrays
+    mask: tuple  # [member][shaft] bool arrays (False: the model predicts 0 there)
+    orders: tuple  # per shaft, int arrays
+
+    @classmethod
+    def of(cls, features: Features) -> "Data":
+        index, mask = [], []
+        for m in SHAFTS:
+            zm = features.teeth[m]
+            row_i, row_m = [], []
+            for s in SHAFTS:
+                o = features.orders[s]
+                if s == m:
+                    row_i.append(jnp.asarray(o))
+                    row_m.append(jnp.ones(o.shape, bool))
+                else:
+                    zs = features.teeth[s]
+                    common = o % zs == 0
+                    row_i.append(jnp.asarray(np.where(common, (o // zs) * zm, 0)))
+                    row_m.append(jnp.asarray(common))
+            index.append(tuple(row_i))
+            mask.append(tuple(row_m))
+        get = lambda d: tuple(jnp.asarray(d[s]) for s in SHAFTS)  # noqa: E731
+        return cls(get(features.a), get(features.b), get(features.weight), tuple(index), tuple(mask),
+                   tuple(jnp.asarray(features.orders[s]) for s in SHAFTS))
+
+    def predict(self, spectrum, member: str) -> tuple:
+        """The prediction on each shaft's compared orders from ``member``'s spectrum."""
+        i = SHAFTS.index(member)
+        return tuple(jnp.where(self.mask[i][j], spectrum[self.index[i][j]], 0.0) for j in range(2))
+
+    def chi2(self, pred: tuple, half: str, gain=None):
+        """(χ² of a half, the gain: profiled on that half unless given)."""
+        x = self.a if half == "a" else self.b
+        if gain is None:
+            num = sum(jnp.sum(jnp.real(x[j] * jnp.conj(pred[j])) / self.weight[j]) for j in range(2))
+            den = sum(jnp.sum(jnp.abs(pred[j]) ** 2 / self.weight[j]) for j in range(2))
+            gain = jnp.maximum(num / jnp.maximum(den, 1e-300), 0.0)
+        return sum(jnp.sum(jnp.abs(x[j] - gain * pred[j]) ** 2 / self.weight[j]) for j in range(2)), gain
+
+    def mesh_only(self, teeth: tuple[int, int]) -> "Data":
+        """The same data with only the mesh harmonics weighted (the others get weight 0): what the calibration of
+        the nuisances fits, so that a fault's sidebands do not pull the nuisances."""
+        w = tuple(jnp.where(self.orders[j] % teeth[j] == 0, self.weight[j], jnp.inf) for j in range(2))
+        return eqx.tree_at(lambda d: d.weight, self, w)
+
+    @property
+    def size(self) -> int:
+        return int(sum(o.size for o in self.orders))
