@@ -22,7 +22,7 @@ def example_record(out: Path, duration: float = 1.0, sample_rate: float = 51200.
 
     The "measurement": the example pair at 3000 rpm and 20 N m with a 1.2 mm root crack on pinion tooth 7, a mesh
     damping ratio of 0.065 (the case says 0.05), a sensor gain of 1.15 and white noise at 28 dB SNR, simulated by
-    jgear's 6-DOF model at 8 × the sample rate (Dopri8 on a jump-aligned grid) and passed through the acquisition
+    jgear's 6-DOF model at 4 × the sample rate (Dopri8 on a jump-aligned grid) and passed through the acquisition
     filter. The case file knows none of this: it holds the healthy design and the ``[record]`` table."""
     import dataclasses
 
@@ -42,7 +42,7 @@ def example_record(out: Path, duration: float = 1.0, sample_rate: float = 51200.
         faults=[{"kind": "crack", "member": "pinion", "tooth": e["crack_tooth"], "depth": e["crack_depth"]}])
     mesh, faults = build_mesh(truth)
     model = build_model(truth, mesh, faults)
-    factor = 8
+    factor = 4  # 204.8 kHz: above 4 x the highest natural frequency (13.1 kHz)
     filt = signals.acquisition_filter(sample_rate, factor, 2)
     n = int(round(duration * sample_rate))
     n_int = factor * (n - 1) + filt.size

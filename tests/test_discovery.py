@@ -44,18 +44,21 @@ def test_modulated_mesh_is_the_table_at_zero_and_delays_engagement():
     theta = jnp.linspace(0.0, 2 * math.pi, 2001)
     k0, g0 = table.contacts(theta)
     k1, g1 = ModulatedMesh(table, ratio=84 / 23).contacts(theta)
-    assert np.array_equal(np.asarray(k0), np.asarray(k1)) and np.array_equal(np.asarray(g0), np.asarray(g1))
+    # the same contacts (the modulated mesh counts its candidate pairs from an earlier start: another order)
+    assert np.array_equal(np.sort(np.asarray(k0), axis=1), np.sort(np.asarray(k1), axis=1))
+    assert np.array_equal(np.asarray(k0).sum((1, 2)), np.asarray(k1).sum((1, 2)))
     # a constant engagement delay s: a pair contributes from local angle w0 + s, the same stiffness after it
     w0, pitch = float(table.window[0]), float(table.pitch)
     s = 0.01
     local = w0 + np.array([0.2, 0.6, 1.5]) * s  # just after nominal engagement of pair 0
     k_n, _ = table.contacts(jnp.asarray(local))
-    k_s, _ = table.contacts(jnp.asarray(local), s)
-    newest = lambda k: np.asarray(k)[:, 0, 0]  # noqa: E731 (pair 0 is the newest at these angles)
-    assert np.all(newest(k_s)[:2] == 0.0) and np.all(newest(k_n)[:2] > 0.0)
-    assert newest(k_s)[2] == pytest.approx(newest(k_n)[2], rel=1e-12)
+    k_s, _ = table.contacts(jnp.asarray(local), lambda eng: jnp.full(eng.shape, s))
+    # pair 0 (just engaged) is the newest of the nominal candidates; the shifted count starts earlier: match by value
+    assert np.all(np.asarray(k_n)[:, 0, 0] > 0.0)
+    assert np.all(np.sort(np.asarray(k_s)[:2].reshape(2, -1), axis=1)[:, :-1] == 0.0)  # only the older pair carries
+    assert np.sort(np.asarray(k_s)[2].ravel()) == pytest.approx(np.sort(np.asarray(k_n)[2].ravel()), rel=1e-12)
     # an earlier engagement (s < 0): the pair already carries load before w0, with its first tabulated stiffness
-    k_e, _ = table.contacts(jnp.asarray([w0 - 0.5 * s + pitch]), -s)
+    k_e, _ = table.contacts(jnp.asarray([w0 - 0.5 * s + pitch]), lambda eng: jnp.full(eng.shape, -s))
     assert float(np.asarray(k_e).max()) > 0
     # the eccentric wrapper: Δa = A cos(θ_m + β) delays by Δa / (r_b1 sin α_t)
     ecc = FourierGearError("pinion", (1,), jnp.array([50e-6]), jnp.array([0.0]))

@@ -5,8 +5,7 @@ member and tooth, and size it.
 
 The suite runs one case (a ``none``, seed 7: no cause may be named); ``JGEAR_HIDDEN_PER_CAUSE=3`` runs three per cause from
 seed 5000 on (never used while the method was built; the issue's acceptance set, about 25 minutes here), and
-``benchmarks/discovery.py`` prints the same evaluation as a table with timings. Known open (issue #7 stays open):
-the eccentricity and backlash candidates, whose engagement shift the solver does not yet resolve.
+``benchmarks/discovery.py`` prints the same evaluation as a table with timings.
 """
 
 from __future__ import annotations

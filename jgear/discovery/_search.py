@@ -355,7 +355,11 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
 
     # 4. fits of the top candidates; 5. held-out scores
     rows = []
-    for r in ranked[:n_fit]:
+    top = ranked[0]["score"] if ranked else 0.0
+    # fit the top candidates whose linearised reduction could matter: within 5 % of the best, and at least half the
+    # held-out threshold of a one-parameter cause (below that, nothing can become significant)
+    to_fit = [r for r in ranked[:n_fit] if r["score"] >= max(0.05 * top, 0.5 * threshold(1, cb0))]
+    for r in to_fit:
         cand, tooth = r["candidate"], r["tooth"] or 0
         t_c = time.perf_counter()
         best = None
@@ -383,7 +387,7 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         say(f"fitted {cand.label}[{r['tooth']}] ({best[3]} iterations, {time.perf_counter() - t_c:.1f} s): "
             f"{row['parameters']} held-out gain {row['gain']:.4f} (reduction {reduction:.1f}, needs "
             f"{threshold(p, cb0):.1f})")
-    for r in ranked[n_fit:]:
+    for r in ranked[len(to_fit):]:
         cand = r["candidate"]
         phys = cand.physical(r["u_lin"])
         rows.append({"cause": cand.cause, "member": phys.pop("member", cand.member), "tooth": r["tooth"], "gain": None,

@@ -4,7 +4,7 @@ A gear whose geometric centre is offset by A from its axis moves its teeth by A 
 action (the transmission error of :func:`jgear.faults.eccentricity`, given to the mesh interface as a gear error)
 and by Δa = A sin(θ_m + φ) along the line of centres. A larger centre distance shortens the path of contact at the
 approach end, where the line of action meets the gear's tip circle: every pair engages Δa / (r_b1 sin α_t) of pinion
-angle later (:meth:`jgear.stiffness.MeshStiffnessTable.contacts`'s ``start_shift``), while the end of contact at the
+angle later (Δa at the pair's nominal engagement) (:meth:`jgear.stiffness.MeshStiffnessTable.contacts`'s ``start_shift``), while the end of contact at the
 pinion tip stays. This once-per-revolution change of the contact ratio modulates the mesh stiffness and puts
 sidebands at the eccentric member's shaft order around the mesh harmonics; the transmission error alone, at one order
 of the shaft, is absorbed by the free rotation and barely reaches the bearings. The change of the operating pressure
@@ -47,13 +47,13 @@ class ModulatedMesh(eqx.Module):
         self.ratio = float(ratio)
 
     def start_shift(self, theta: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
-        """The engagement delay (rad of pinion angle) at pinion angle θ."""
+        """The engagement delay (rad of pinion angle) of a pair that nominally engages at pinion angle θ."""
         theta = jnp.asarray(theta, dtype=float)
         phi = theta if self.centre_distance.member == "pinion" else theta / self.ratio
         return self.factor * (self.centre_offset + self.centre_distance(phi))
 
     def contacts(self, theta):
-        k, gap = self.table.contacts(theta, self.start_shift(theta))
+        k, gap = self.table.contacts(theta, self.start_shift)
         return self.scale * k, gap
 
     def local_angles(self, theta):

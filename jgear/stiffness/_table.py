@@ -57,22 +57,28 @@ class MeshStiffnessTable(eqx.Module):
         theta_loc, _ = candidate_pairs(theta, self.window[0], self.pitch, self.max_pairs)
         return theta_loc[..., None] - self.offsets
 
-    def contacts(self, theta: Float[ArrayLike, "..."], start_shift: Float[ArrayLike, "..."] = 0.0
+    def contacts(self, theta: Float[ArrayLike, "..."], start_shift=None
                  ) -> tuple[Float[Array, "... P S"], Float[Array, "... P S"]]:
         """(stiffness, gap) of every slice of the candidate pairs at pinion angle θ; stiffness 0 out of contact.
-        ``start_shift`` (rad of pinion angle, broadcast with θ) moves the start of contact of every pair: a change
-        Δa of the centre distance moves the point where the line of action meets the gear's tip circle by
-        Δa / sin α_t, i.e. the engagement by Δa / (r_b1 sin α_t) (later as the centres move apart), while the end
-        of contact at the pinion tip stays. A negative shift (earlier engagement) extends the first tabulated
-        compliance. 0 is the nominal mesh, bit for bit."""
-        shift = jnp.asarray(start_shift, dtype=float)
-        # an earlier engagement needs the candidate pairs counted from the earlier start (the max_pairs newest pairs
-        # still reach the end of contact while |shift| < max_pairs·pitch − window length: 0.1 rad for 23/84)
-        theta_loc, n = candidate_pairs(theta, self.window[0] + jnp.minimum(shift, 0.0), self.pitch, self.max_pairs)
+
+        ``start_shift``: a function of the pinion angle at which a pair nominally engages (…, P) → the delay of its
+        engagement (rad of pinion angle). A change Δa of the centre distance moves the point where the line of action
+        meets the gear's tip circle by Δa / sin α_t, i.e. the engagement by Δa / (r_b1 sin α_t) (later as the centres
+        move apart), while the end of contact at the pinion tip stays. The delay is a constant per pair (evaluated at
+        its nominal engagement), so its engagement instant is known in advance and a step grid can land on it. A
+        negative delay (earlier engagement) extends the first tabulated compliance; delays up to half the spare
+        angle of the candidate pairs (max_pairs·pitch − window, 0.055 rad for 23/84) are resolved. None (default)
+        is the nominal mesh."""
+        if start_shift is None:
+            theta_loc, n = candidate_pairs(theta, self.window[0], self.pitch, self.max_pairs)
+            start = self.window[0]
+        else:
+            spare = self.max_pairs * self.pitch - (self.window[1] - self.window[0])
+            theta_loc, n = candidate_pairs(theta, self.window[0] - 0.5 * spare, self.pitch, self.max_pairs)
+            start = self.window[0] + start_shift(self.window[0] + n * self.pitch)[..., None]
         local = theta_loc[..., None] - self.offsets  # (..., P, S)
         n = jnp.broadcast_to(n[..., None], local.shape)
         slc = jnp.broadcast_to(jnp.arange(self.offsets.size), local.shape)
-        start = self.window[0] + shift[..., None, None]
         inside = (local >= start) & (local < self.window[1])
         x = jnp.clip(local, self.window[0], self.window[1])
         rp, rg = n[..., 0] % self.teeth[0], n[..., 0] % self.teeth[1]
