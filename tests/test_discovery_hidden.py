@@ -3,7 +3,8 @@ discretisation, RK4 solver, anti-alias chain, perturbed nuisances, 20–35 dB no
 from a seed; the diagnosis runs on the written case and record, without the answer, and must name the cause, its
 member and tooth, and size it.
 
-The suite runs one case (a ``none``, seed 7: no cause may be named); ``JGEAR_HIDDEN_PER_CAUSE=3`` runs three per cause from
+The default suite runs none of them (a diagnosis takes minutes; the demo's test diagnoses a hidden crack through
+``jgear diagnose``); ``JGEAR_HIDDEN_SMOKE=1`` runs a ``none`` case (seed 7: no cause may be named); ``JGEAR_HIDDEN_PER_CAUSE=3`` runs three per cause from
 seed 5000 on (never used while the method was built; the issue's acceptance set, about 25 minutes here), and
 ``benchmarks/discovery.py`` prints the same evaluation as a table with timings.
 """
@@ -26,9 +27,9 @@ SEED0 = 5000
 if PER_CAUSE:
     CASES = [(c, SEED0 + i) for c in truth_model.CAUSES for i in range(PER_CAUSE)]
 else:
-    # the suite's case (a "none", seed 7, also used while building; the demo's test diagnoses a hidden crack): the
-    # unseen acceptance set is JGEAR_HIDDEN_PER_CAUSE (minutes per case: too long for the suite's 15 minutes)
-    CASES = [("none", 7)]
+    # a diagnosis takes minutes: the suite's 15 minutes hold the demo's (a hidden crack through `jgear diagnose`);
+    # these run with JGEAR_HIDDEN_PER_CAUSE=n (the acceptance set) or JGEAR_HIDDEN_SMOKE=1 (a "none", seed 7)
+    CASES = [("none", 7)] if os.environ.get("JGEAR_HIDDEN_SMOKE") else []
 MAIN = {"tooth_crack": "depth", "tooth_pitting": "size", "gear_eccentricity": "amplitude",
         "profile_error": "amplitude", "support_stiffness": "scale", "backlash": "clearance"}
 RESULTS: list[dict] = []
