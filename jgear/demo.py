@@ -70,8 +70,11 @@ def run_demo(out: Path, per_pitch: int = 64, record_duration: float = 1.0) -> di
 
     case = load_case(example_case_path())
     pair = case.pair
-    mesh = MeshStiffness(pair)
-    theta, k, pairs = jax.jit(lambda m: m.revolution(per_pitch))(mesh)
+    # healthy is the zero-depth crack (one code path, and one compiled program for both curves and both responses)
+    crack = lambda depth: RootCrack("pinion", 0, depth, np.radians(45.0))  # noqa: E731
+    mesh = MeshStiffness(pair, faults=(crack(0.0),))
+    revolution = jax.jit(lambda m: (m.revolution(per_pitch), m.mean()))
+    (theta, k, pairs), mean = revolution(mesh)
     theta_deg, k, pairs = np.degrees(np.asarray(theta)), np.asarray(k), np.asarray(pairs)
     start, end = (float(v) for v in pair.contact_window)
     local = np.linspace(start, end, 200, endpoint=False)
@@ -83,10 +86,10 @@ def run_demo(out: Path, per_pitch: int = 64, record_duration: float = 1.0) -> di
         comps[f"{name} (gear)"] = v[:, 1]
     comps["Hertz"] = np.asarray(c.hertz)
     iso = iso6336_stiffness(pair)
-    mean = float(mesh.mean())
+    mean = float(mean)
     # the same pair with seed 000's 1.5 mm root crack (45°) on pinion tooth 0
-    cracked = MeshStiffness(pair, faults=(RootCrack("pinion", 0, 1.5e-3, np.radians(45.0)),))
-    k_crack, mean_crack = jax.jit(lambda m: (m.revolution(per_pitch)[1], m.mean()))(cracked)
+    cracked = MeshStiffness(pair, faults=(crack(1.5e-3),))
+    (_, k_crack, _), mean_crack = revolution(cracked)
     k_crack, mean_crack = np.asarray(k_crack), float(mean_crack)
     result = {
         "theta_deg": theta_deg,

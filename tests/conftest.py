@@ -6,6 +6,12 @@ import os
 if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
                                "intra_op_parallelism_threads=1").strip()
+# The suite is dominated by XLA compilation (hundreds of distinct programs, most run a few times): LLVM's optimisation
+# passes take most of it. The tests check results, not speed, so they compile without them (IEEE semantics are the
+# same: XLA's fast-math stays off); on 4 of the heaviest tests this halves the time (183 s -> 78 s). Benchmarks and
+# users get XLA's default optimisation. JGEAR_TEST_XLA_OPT=1 runs the suite with it.
+if os.environ.get("JGEAR_TEST_XLA_OPT", "0") != "1":
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 
 import jax  # noqa: E402
 import pytest  # noqa: E402
@@ -18,3 +24,15 @@ jax.config.update("jax_numpy_rank_promotion", "allow")
 @pytest.fixture
 def pair_23_84():
     return jgear.GearPair((23, 84), 2e-3, math.radians(20.0), 0.02, bore_radius=(0.008, 0.030))
+
+
+# pytest-xdist (--dist loadfile) hands out files in collection order: the longest files first, so that no long file
+# starts last and leaves one worker idle at the end (longest-processing-time-first). Seconds, measured on 2 cores.
+LONGEST_FIRST = ("test_example_crack_depth.py", "test_cli.py", "test_sweep.py", "test_example_fault_learning.py",
+                 "test_faults.py", "test_trains.py", "test_discovery.py", "test_solving.py", "test_dynamics.py",
+                 "test_examples.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the order within a file is kept

@@ -74,47 +74,50 @@ class Library(eqx.Module):
         return sim.nuisance(model, theta[i:])
 
 
-def _predict(x, base, index, sim, lib, data, tooth):
-    """The prediction on the compared orders with θ = base except θ[index] = x, and the solver's result code. The
-    response is delayed by ``tooth`` pitches of the period's member (a tooth fault sits on tooth 0; the baseline is
-    mesh-periodic, so the delay leaves it unchanged)."""
-    theta = jnp.asarray(base).at[index].set(x)
+def _predict(theta, sim, lib, data, tooth):
+    """The prediction on the compared orders at the library's full parameter vector θ, and the solver's result code.
+    The response is delayed by ``tooth`` pitches of the period's member (a tooth fault sits on tooth 0; the baseline
+    is mesh-periodic, so the delay leaves it unchanged). θ always has the library's full length, so one compiled
+    function serves every candidate of the library."""
     spec, result = sim.spectrum(lib.model(sim, theta), lib.period)
     spec = _shift(spec, tooth, sim.teeth[SHAFTS.index(lib.period)])
     return data.predict(spec, lib.period), result
 
 
-def _loss(x, base, index, sim, lib, data, tooth):
-    pred, _ = _predict(x, base, index, sim, lib, data, tooth)
-    return data.chi2(pred, "a")[0] / data.size
-
-
 _prediction = eqx.filter_jit(_predict)
 
 
-def _residual(x, base, index, sim, lib, data, tooth):
+def _residual(theta, sim, lib, data, tooth):
     """Whitened residual of half A (real, stacked real/imaginary parts of both shafts), the gain profiled."""
-    pred, _ = _predict(x, base, index, sim, lib, data, tooth)
+    pred, _ = _predict(theta, sim, lib, data, tooth)
     _, g = data.chi2(pred, "a")
     r = [(data.a[j] - g * pred[j]) / jnp.sqrt(data.weight[j]) for j in range(2)]
     r = jnp.concatenate(r)
     return jnp.concatenate([jnp.real(r), jnp.imag(r)])
 
 
+def _loss(c, theta, tangents, sim, lib, data, tooth):
+    """χ² of half A per compared order at θ + c·T (c: coordinates along the tangent rows T)."""
+    pred, _ = _predict(theta + c @ tangents, sim, lib, data, tooth)
+    return data.chi2(pred, "a")[0] / data.size
+
+
 @eqx.filter_jit
-def _residual_and_jacobian(x, base, index, sim, lib, data, tooth):
-    """(r, ∂r/∂x) with the Jacobian by forward-mode differentiation through the solver (p + 2 tangents)."""
-    fun = lambda v: (_residual(v, base, index, sim, lib, data, tooth),) * 2  # noqa: E731
-    jac, r = jax.jacfwd(fun, has_aux=True)(x)
+def _residual_and_jacobian(theta, tangents, sim, lib, data, tooth):
+    """(r, ∂r/∂c) at c = 0 for θ + c·T, by forward-mode differentiation through the solver. T has a fixed number of
+    rows per problem (the largest candidate's parameters plus the nuisances; unused rows are zero), so the
+    calibration and every candidate of a library share one compiled function."""
+    fun = lambda c: (_residual(theta + c @ tangents, sim, lib, data, tooth),) * 2  # noqa: E731
+    jac, r = jax.jacfwd(fun, has_aux=True)(jnp.zeros(tangents.shape[0]))
     return r, jac
 
 
 @eqx.filter_jit
-def _lbfgs_step(x, state, base, index, sim, lib, data, tooth):
-    fun = lambda v: _loss(v, base, index, sim, lib, data, tooth)  # noqa: E731
-    value, grad = optax.value_and_grad_from_state(fun)(x, state=state)
-    updates, state = _OPT.update(grad, state, x, value=value, grad=grad, value_fn=fun)
-    return optax.apply_updates(x, updates), state, value
+def _lbfgs_step(c, state, theta, tangents, sim, lib, data, tooth):
+    fun = lambda v: _loss(v, theta, tangents, sim, lib, data, tooth)  # noqa: E731
+    value, grad = optax.value_and_grad_from_state(fun)(c, state=state)
+    updates, state = _OPT.update(grad, state, c, value=value, grad=grad, value_fn=fun)
+    return optax.apply_updates(c, updates), state, value
 
 
 class Problem:
@@ -128,14 +131,27 @@ class Problem:
             groups[c.period].append(c)
         self.libs = {k: Library(tuple(v), k) for k, v in groups.items() if v}
         self.none = none
+        # tangent rows per Jacobian: the largest candidate's parameters and the nuisances (one compile per library)
+        self.n_tangents = max(len(c.names) for c in [none, *candidates]) + len(NUISANCES)
 
-    def _where(self, cand, nu):
+    def theta(self, cand, x):
+        """The library's full parameter vector with ``cand``'s slice and the nuisances set to x = (u, ν)."""
         lib = self.libs[cand.period]
-        return lib, jnp.asarray(lib.base(nu)), jnp.asarray(lib.index(cand))
+        p = len(cand.names)
+        th = lib.base(np.asarray(x[p:], float))
+        th[lib.index(cand)] = np.asarray(x, float)
+        return lib, th
+
+    def tangents(self, cand) -> np.ndarray:
+        """Unit rows along x = (u, ν) in θ, zero-padded to ``n_tangents`` rows."""
+        lib = self.libs[cand.period]
+        index = lib.index(cand)
+        t = np.zeros((self.n_tangents, sum(lib.sizes) + len(NUISANCES)))
+        t[np.arange(index.size), index] = 1.0
+        return t
 
     def predict(self, cand, u, nu, tooth=0):
-        lib, base, index = self._where(cand, nu)
-        x = jnp.asarray(np.concatenate([np.asarray(u, float), np.asarray(nu, float)]))
+        lib, theta = self.theta(cand, np.concatenate([np.asarray(u, float), np.asarray(nu, float)]))
         sim = self.sim
         shift = cand.engagement_shift(sim, np.asarray(u, float))
         if shift is not None:  # steps that land on the moved engagements
@@ -143,7 +159,7 @@ class Problem:
             grids = list(sim.grids)
             grids[i] = sim.grid(lib.period, shift)
             sim = eqx.tree_at(lambda s: s.grids, sim, tuple(grids))
-        pred, result = _prediction(x, base, index, sim, lib, self.data, jnp.asarray(float(tooth)))
+        pred, result = _prediction(jnp.asarray(theta), sim, lib, self.data, jnp.asarray(float(tooth)))
         return [np.asarray(v) for v in pred], int(result)
 
     def scores(self, cand, u, nu, tooth=0, gain=None):
@@ -204,10 +220,10 @@ class Problem:
         candidate whose parameters move discontinuities of the model (``cand.smooth`` False: derivatives of a
         fixed-grid solve do not see a moved tooth engagement)."""
         if cand.smooth:
-            lib, base, index = self._where(cand, x[len(cand.names):])
-            _, jac = _residual_and_jacobian(jnp.asarray(x), base, index, self.sim, lib, self.data,
-                                            jnp.asarray(float(tooth)))
-            return np.asarray(jac)
+            lib, theta = self.theta(cand, x)
+            _, jac = _residual_and_jacobian(jnp.asarray(theta), jnp.asarray(self.tangents(cand)), self.sim, lib,
+                                            self.data, jnp.asarray(float(tooth)))
+            return np.asarray(jac)[:, :x.size]
         r = self.residual(cand, x, tooth) if r is None else r
         cols = []
         for i in range(x.size):
@@ -218,23 +234,25 @@ class Problem:
 
     def fit_lbfgs(self, cand, u0, nu0, tooth, steps: int, tol: float = 1e-7):
         """optax L-BFGS over (u, ν) from (u₀, ν₀); returns (u, ν, loss, iterations)."""
-        lib, base, index = self._where(cand, nu0)
+        x0 = np.concatenate([np.asarray(u0, float), np.asarray(nu0, float)])
+        lib, theta = self.theta(cand, x0)
+        theta, tangents = jnp.asarray(theta), jnp.asarray(self.tangents(cand))
         t = jnp.asarray(float(tooth))
-        x = jnp.asarray(np.concatenate([np.asarray(u0, float), np.asarray(nu0, float)]))
-        state = _OPT.init(x)
-        last, value, i = np.inf, np.inf, 0
+        c = jnp.zeros(self.n_tangents)
+        state = _OPT.init(c)
+        last, i = np.inf, 0
         for i in range(steps):
-            new, state, v = _lbfgs_step(x, state, base, index, self.sim, lib, self.data, t)
+            new, state, v = _lbfgs_step(c, state, theta, tangents, self.sim, lib, self.data, t)
             v = float(v)
             if not np.all(np.isfinite(np.asarray(new))) or not math.isfinite(v):
                 break
-            x, value = new, v
+            c = new
             if abs(last - v) <= tol * max(abs(v), 1e-30):
                 break
             last = v
-        x = np.asarray(x)
+        x = x0 + np.asarray(c)[:x0.size]  # the padded rows are zero tangents: their coordinates never move θ
         p = len(cand.names)
-        return x[:p], x[p:], float(_loss(jnp.asarray(x), base, index, self.sim, lib, self.data, t)), i + 1
+        return x[:p], x[p:], float(eqx.filter_jit(_loss)(c, theta, tangents, self.sim, lib, self.data, t)), i + 1
 
 
 @dataclasses.dataclass

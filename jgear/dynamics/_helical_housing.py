@@ -224,7 +224,10 @@ class HelicalHousingSystem(AbstractGearModel):
         defl = g @ q - e
         rate = g @ qd - de * self.speed
         table = self.mesh.stiffness
-        k, gap = table.contacts(theta)
+        if isinstance(table, MeshStiffnessTable):
+            k, gap, local, left = table.contact_details(theta)
+        else:
+            k, gap = table.contacts(theta)
         elastic = k * backlash(defl - gap, self.mesh.half_backlash)
         total = k.sum()
         share = k / jnp.where(total > 0, total, 1.0)
@@ -235,17 +238,18 @@ class HelicalHousingSystem(AbstractGearModel):
         if self.friction is None or not with_friction or not isinstance(table, MeshStiffnessTable):
             return MeshState(force, zero, zero, zero, zero, zero, dte, defl)
         p = self.pair
-        P = table.max_pairs
-        newest = jnp.floor((theta - table.window[0]) / table.pitch).astype(int)
-        n = newest - jnp.arange(P)
-        local = (theta - n * table.pitch)[:, None] - table.offsets  # (P, S)
-        lost = table.mesh.contact_losses(local, (n % table.teeth[0], n % table.teeth[1]))
-        touching = k > 0.0
+        # The slice's contact width and its touching decision come from the stiffness (contact_details), not
+        # recomputed here as slice_width − lost: with a pit edge on a slice boundary (6 slices, the 8 mm pit of
+        # seed 001) the pit covers a slice up to rounding, the stiffness saw a 1-ulp width (4.3e-19 m, k = 7.5e-8 N/m,
+        # touching) and this recomputation rounded to exactly 0, so P_h = √(F_i / 0 …) = inf and μ = NaN, and the
+        # vmapped batch went non-finite. A width below 1e-9 of the slice is now no contact everywhere
+        # (jgear.stiffness._mesh.remaining_width), and the width here is > 0 wherever the slice touches.
+        touching = left > 0.0  # (P, S), exactly where k > 0
         inside = (local >= table.window[0]) & (local < table.window[1])
-        left = jnp.where(inside, table.slice_width - lost, 0.0).sum(-1)
+        pair_left = left.sum(-1)
         length = jnp.where(inside, table.slice_width, 0.0).sum(-1)
-        rough = jnp.where(left > 0, length / jnp.where(left > 0, left, 1.0), 1.0)  # L / L_spall per pair
-        width = table.slice_width - lost
+        rough = jnp.where(pair_left > 0, length / jnp.where(pair_left > 0, pair_left, 1.0), 1.0)  # L / L_spall per pair
+        width = left
         rb, a = p.base_radius, p.working_pressure_angle
         rho1 = rb[0] * (jnp.tan(a) + local)
         rho2 = p.line_of_action_length - rho1

@@ -30,9 +30,12 @@ def linearised(model, stiffness=None):
     return jax.jacfwd(lambda y: const(0.0, y))(y_eq), y_eq
 
 
+_linearised = eqx.filter_jit(linearised)
+
+
 def natural_frequencies(model, stiffness=None, rigid_tol: float = 1e-6) -> Modes:
     """Damped natural frequencies and mode shapes of the linearised model."""
-    a, _ = linearised(model, stiffness)
+    a, _ = _linearised(model, stiffness)  # compiled: eagerly, the Jacobian's many small operations cost seconds
     lam, vec = np.linalg.eig(np.asarray(a))
     n = a.shape[0] // 2
     scale = np.max(np.abs(lam))

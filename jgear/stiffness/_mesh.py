@@ -70,10 +70,26 @@ class PairComponents(eqx.Module):
     @property
     def stiffness(self) -> Float[Array, "..."]:
         """k = 1/(1/k_h + Σ members 1/k_tooth), N/m (regardless of contact; mask with ``in_contact``)."""
-        left = self.width - self.lost
+        left = remaining_width(self.width, self.lost)
         touching = left > 0.0
         hertz = self.hertz * (self.width / jnp.where(touching, left, 1.0))
         return jnp.where(touching, 1.0 / (hertz + self.teeth.total.sum(-1)), 0.0)
+
+
+# A slice whose contact width left by the pits, width − lost, is below this fraction of its width does not touch.
+# A pit edge on a slice boundary (6 slices of a 12 mm face and a pit 4–8 mm across it) covers the slice up to
+# rounding, and width − lost is then 0 or one ulp (4e-19 m) depending on how XLA fused that evaluation: the
+# stiffness counted the slice as touching with a 1-ulp contact (k ≈ 7e-8 N/m) while the friction, which recomputed
+# the width, divided the slice load by a contact length of exactly 0 (Hertz pressure inf, μ NaN: the vmapped seed 001
+# batch went non-finite). Every test of the remaining width goes through :func:`remaining_width`.
+NO_CONTACT_FRACTION = 1e-9
+
+
+def remaining_width(width, lost):
+    """Contact width (m) a slice of ``width`` keeps after the pits remove ``lost``; exactly 0 (not touching) when it is
+    below ``NO_CONTACT_FRACTION`` of the slice width (rounding of width − lost, not a contact)."""
+    left = width - lost
+    return jnp.where(left > NO_CONTACT_FRACTION * width, left, 0.0)
 
 
 def hertz_compliance(young, poisson, width):
@@ -196,7 +212,7 @@ class MeshStiffness(eqx.Module):
         (transverse; zero out of contact). The plain model: 1/(1/k_h + Σ 1/k_tooth) per slice."""
         if self.plain:
             return jnp.where(c.in_contact, c.stiffness, 0.0)
-        left = c.width - c.lost
+        left = remaining_width(c.width, c.lost)
         return slice_stiffness(
             c.teeth.total.sum(-1),
             c.teeth.foundation.sum(-1),
@@ -312,6 +328,11 @@ class MeshStiffness(eqx.Module):
             on = f.applies_to(teeth[m])[..., None]
             lost = lost + jnp.where(on, f.lost_width(self.member_geometry(m), alpha1[..., m], z_lo, z_hi), 0.0)
         return jnp.minimum(lost, self.slice_width)
+
+    def contact_widths(self, local, teeth) -> Float[Array, "... P S"]:
+        """Contact width (m) each slice keeps at slice-local angles ``local`` (..., P, S) of pairs with ``teeth``
+        (:func:`remaining_width`: 0 where the pits leave less than ``NO_CONTACT_FRACTION`` of the slice)."""
+        return remaining_width(self.slice_width, self.contact_losses(local, teeth))
 
     def gaps(self, local, teeth) -> Float[Array, "... P S"]:
         """Initial separation (m) of the flanks at slice-local angles ``local`` from the profile deviations."""

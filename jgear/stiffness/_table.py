@@ -59,7 +59,17 @@ class MeshStiffnessTable(eqx.Module):
 
     def contacts(self, theta: Float[ArrayLike, "..."], start_shift=None
                  ) -> tuple[Float[Array, "... P S"], Float[Array, "... P S"]]:
-        """(stiffness, gap) of every slice of the candidate pairs at pinion angle θ; stiffness 0 out of contact.
+        """(stiffness, gap) of every slice of the candidate pairs at pinion angle θ (see :meth:`contact_details`)."""
+        k, gap, _, _ = self.contact_details(theta, start_shift)
+        return k, gap
+
+    def contact_details(self, theta: Float[ArrayLike, "..."], start_shift=None
+                        ) -> tuple[Float[Array, "... P S"], Float[Array, "... P S"], Float[Array, "... P S"],
+                                   Float[Array, "... P S"]]:
+        """(stiffness, gap, local angle, contact width) of every slice of the candidate pairs at pinion angle θ:
+        the stiffness is 0 out of contact, the contact width (m, what the pits leave of the slice) is 0 exactly
+        where the stiffness is, so that models using the width (friction: the slice's Hertz pressure) make the
+        stiffness's decision instead of recomputing it (a recomputed width − lost can round differently).
 
         ``start_shift``: a function of the pinion angle at which a pair nominally engages (…, P) → the delay of its
         engagement (rad of pinion angle). A change Δa of the centre distance moves the point where the line of action
@@ -85,8 +95,9 @@ class MeshStiffnessTable(eqx.Module):
         c = self._row(self.pinion, self.pinion_slope, rp[..., None], slc, x) + self._row(
             self.gear, self.gear_slope, rg[..., None], slc, x
         )
-        left = self.slice_width - self.mesh.contact_losses(local, (rp, rg))
+        left = self.mesh.contact_widths(local, (rp, rg))  # 0 for a rounding-level remainder (no contact)
         touching = inside & (left > 0.0)
+        left = jnp.where(touching, left, 0.0)
         if self.mesh.plain:
             hertz = self.hertz * (self.slice_width / jnp.where(touching, left, 1.0))
             k = jnp.where(touching, 1.0 / (hertz + c), 0.0)
@@ -101,7 +112,7 @@ class MeshStiffnessTable(eqx.Module):
                 hertz=self.mesh.hertz, coupling=self.mesh.foundation_coupling, n_slices=self.mesh.n_slices,
                 load=self.mesh.load, young=p.young, base_helix_angle=p.base_helix_angle,
             )
-        return k, self.mesh.gaps(local, (rp, rg))
+        return k, self.mesh.gaps(local, (rp, rg)), local, left
 
     def jump_angles(self, theta_max: float) -> np.ndarray:
         """Pinion angles in (0, θ_max) where a slice of a tooth pair enters or leaves contact: the jumps of k (rad,
