@@ -193,8 +193,11 @@ def test_constraint_form_matches_the_finite_stiffness_form_with_a_stiff_mesh():
 def test_boiler_feed_pump_combination_frequencies_need_the_parametric_terms():
     """Seed 004, Figs. 5 and 6: lines at the shaft speeds 45 Hz and 22.7 Hz both ways; combination frequencies
     (m·45 ± n·22.7 Hz, not harmonics of either shaft) with the parametric terms on, none with them off."""
+    # long adaptive runs (hundreds of thousands of steps): compiled with XLA's full optimisation, which the suite's
+    # conftest otherwise turns off to save compile time
     run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, max_steps=400_000,
-                                            stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-12)))
+                                            stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-12)),
+                         compiler_options={"xla_backend_optimization_level": 3})
     f2, f3 = 45.0, 45.0 * 57 / 113
     assert f3 == pytest.approx(22.7, abs=5e-3)
     levels = {}

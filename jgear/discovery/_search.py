@@ -84,7 +84,10 @@ def _predict(theta, sim, lib, data, tooth):
     return data.predict(spec, lib.period), result
 
 
-_prediction = eqx.filter_jit(_predict)
+# The diagnosis runs its few compiled programs hundreds of times: always compile them with XLA's full optimisation,
+# also where XLA_FLAGS lowers the default (the test suite does, to cut its compile time).
+OPTIMISED = {"xla_backend_optimization_level": 3}
+_prediction = eqx.filter_jit(_predict, compiler_options=OPTIMISED)
 
 
 def _residual(theta, sim, lib, data, tooth):
@@ -102,7 +105,7 @@ def _loss(c, theta, tangents, sim, lib, data, tooth):
     return data.chi2(pred, "a")[0] / data.size
 
 
-@eqx.filter_jit
+@eqx.filter_jit(compiler_options=OPTIMISED)
 def _residual_and_jacobian(theta, tangents, sim, lib, data, tooth):
     """(r, ∂r/∂c) at c = 0 for θ + c·T, by forward-mode differentiation through the solver. T has a fixed number of
     rows per problem (the largest candidate's parameters plus the nuisances; unused rows are zero), so the
@@ -112,7 +115,7 @@ def _residual_and_jacobian(theta, tangents, sim, lib, data, tooth):
     return r, jac
 
 
-@eqx.filter_jit
+@eqx.filter_jit(compiler_options=OPTIMISED)
 def _lbfgs_step(c, state, theta, tangents, sim, lib, data, tooth):
     fun = lambda v: _loss(v, theta, tangents, sim, lib, data, tooth)  # noqa: E731
     value, grad = optax.value_and_grad_from_state(fun)(c, state=state)
@@ -377,6 +380,16 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     # fit the top candidates whose linearised reduction could matter: within 5 % of the best, and at least half the
     # held-out threshold of a one-parameter cause (below that, nothing can become significant)
     to_fit = [r for r in ranked[:n_fit] if r["score"] >= max(0.05 * top, 0.5 * threshold(1, cb0))]
+    # the nested reference: every extension refits the nuisances on all orders of half A (the calibration saw the
+    # mesh harmonics only), so a cause is significant only by what it adds to the baseline refitted the same way —
+    # else the refit of the nuisances alone can pass for a small cause
+    cb_nested = cb0
+    if to_fit:
+        _, nu_ref, _, _ = prob.fit(none, np.zeros(0), nu, 0, steps, method)
+        _, _, cb_ref, res_ref = prob.scores(none, np.zeros(0), nu_ref)
+        if res_ref == 0 and math.isfinite(cb_ref):
+            cb_nested = min(cb0, cb_ref)
+        say(f"nested reference (nuisances refitted on all orders): chi2 B {cb_ref:.1f}")
     for r in to_fit:
         cand, tooth = r["candidate"], r["tooth"] or 0
         t_c = time.perf_counter()
@@ -393,12 +406,12 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         u, nu_c = best[0], best[1]
         ca, g, cb, res = prob.scores(cand, u, nu_c, tooth)
         p = len(cand.names)
-        reduction = cb0 - cb
+        reduction = cb_nested - cb
         significant = bool(res == 0 and reduction > threshold(p, cb0))
         phys = cand.physical(u)
         row = {"cause": cand.cause, "member": phys.pop("member", cand.member), "tooth": r["tooth"],
-               "gain": reduction / cb0, "parameters": phys, "misfit": cb, "misfit_fit": ca, "rank_score": r["score"],
-               "significant": significant, "nuisance": sim.nuisance_values(nu_c), "sensor_gain": g,
+               "gain": (cb0 - cb) / cb0, "gain_nested": reduction / cb0, "parameters": phys, "misfit": cb,
+               "misfit_fit": ca, "rank_score": r["score"], "significant": significant, "nuisance": sim.nuisance_values(nu_c), "sensor_gain": g,
                "u": u, "nu": nu_c, "candidate": cand, "solver_result": res}
         row["uncertainty"] = _uncertainty(prob, cand, u, nu_c, tooth, ca, g)
         rows.append(row)
@@ -416,7 +429,7 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     chosen = max(named, key=lambda row: row["gain"] - 4.0 * len(row["candidate"].names) / cb0) if named else None
     return _assemble(prob, record, features, nu, g0, cb0, rows, chosen,
                      {"calibration": t_cal - t_start, "ranking": t_rank - t_cal, "fitting": t_fit - t_rank,
-                      "total": time.perf_counter() - t_start})
+                      "total": time.perf_counter() - t_start}, cb_nested)
 
 
 def _uncertainty(prob, cand, u, nu, tooth, chi2_a, gain, h: float = 1e-3):
@@ -455,7 +468,7 @@ def _uncertainty(prob, cand, u, nu, tooth, chi2_a, gain, h: float = 1e-3):
     return out
 
 
-def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing) -> Diagnosis:
+def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nested) -> Diagnosis:
     from ._discrepancies import conclusion, discrepancies
 
     sim, data = prob.sim, prob.data
@@ -482,8 +495,8 @@ def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing) -> Diag
         tsa[s] = {"angle_deg": angle, "measured": wave(meas), "baseline": wave(g0 * base_pred[j]),
                   "extended": wave(g_ext * ext_pred[j])}
     found = discrepancies(features, dict(zip(SHAFTS, base_pred)), g0)
-    clean = lambda row: {k: row[k] for k in ("cause", "member", "tooth", "gain", "parameters", "uncertainty",  # noqa: E731
-                                             "significant", "misfit", "rank_score")}
+    clean = lambda row: {k: row.get(k) for k in ("cause", "member", "tooth", "gain", "gain_nested", "parameters",  # noqa: E731
+                                                 "uncertainty", "significant", "misfit", "rank_score")}
     report = {
         "cause": chosen["cause"] if chosen else "none",
         "member": chosen["member"] if chosen else None,
@@ -500,7 +513,8 @@ def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing) -> Diag
                    "duration": float(record.values.size / record.sample_rate)},
         "misfit": {"definition": "chi-square of the held-out half's TSA order coefficients (both shafts), weights "
                                  "noise variance + (model_error x level)^2", "orders": data.size,
-                   "threshold": threshold(len(chosen["candidate"].names), cb0) if chosen else threshold(1, cb0)},
+                   "threshold": threshold(len(chosen["candidate"].names), cb0) if chosen else threshold(1, cb0),
+                   "nested_reference": cb_nested},
     }
     report["conclusion"] = conclusion(report)
     return Diagnosis(report, spectra, tsa, {"pinion": sim.teeth[0], "gear": sim.teeth[1]})
