@@ -6,11 +6,11 @@ import os
 if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
                                "intra_op_parallelism_threads=1").strip()
-# The suite is dominated by XLA compilation (hundreds of distinct programs, most run a few times): LLVM's optimisation
-# passes take most of it. The tests check results, not speed, so they compile without them (IEEE semantics are the
-# same: XLA's fast-math stays off); on 4 of the heaviest tests this halves the time (183 s -> 78 s). Benchmarks and
-# users get XLA's default optimisation. JGEAR_TEST_XLA_OPT=1 runs the suite with it.
-if os.environ.get("JGEAR_TEST_XLA_OPT", "0") != "1":
+# JGEAR_TEST_XLA_O0=1 compiles without LLVM's optimisation passes (IEEE semantics unchanged: XLA's fast-math stays
+# off). It halves the compile-heavy tests (4 of them: 183 s -> 78 s) but slows the runtime-heavy ones (the
+# differentiable-layer example 115 s -> 240 s); a clean CI run with it took 20.7 min against 18.2 min without, so it
+# is off by default.
+if os.environ.get("JGEAR_TEST_XLA_O0") == "1":
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 
 import jax  # noqa: E402
