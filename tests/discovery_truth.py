@@ -37,9 +37,9 @@ What the truth contains that jgear's model does not:
   ∈ [0.92, 1.08] on every tooth-pair stiffness, a sensor gain ∈ [0.7, 1.4] and white Gaussian sensor noise at an SNR
   ∈ [20, 35] dB relative to the RMS of the clean recorded (gained) signal.
 
-The profile error uses jgear's convention F = Σ k_i f(δ − e − g_i, b) with its flank gaps g_i: with b = 0 a pair
-whose gap exceeds the approach still enters linearly (jgear's "contact never lost"; at 15 µm the total mesh force
-dips to about −0.8 F_m); the truth does not add a unilateral contact per pair.
+The profile error enters through the flank gaps g_i, each contact unilateral: pair i carries k_i (x − b − g_i) once
+the approach x = δ − e exceeds b + g_i, nothing before (and k_i (x + b) on the back flank below −b). (Until jgear
+0.5's change to the same rule, both used f(x − g_i, b), which with b = 0 let a pair pull in tension.)
 
 Backlash as the brief defines it (a dead zone of half width b) changes a record only where the teeth separate. With
 the time-varying stiffness as the only excitation the response is proportional to the load, and at no speed in
@@ -283,8 +283,9 @@ def _mean_stiffness(cp, cg, hertz, scale):
 
 
 # ---- the integrator -------------------------------------------------------------------------------------------------
-def _dead(x, b):
-    return jnp.where(x > b, x - b, jnp.where(x < -b, x + b, 0.0))
+def _dead(x, b, gap=0.0):
+    """One unilateral contact: drive flank beyond b + gap, back flank beyond −b."""
+    return jnp.where(x > b + gap, x - b - gap, 0.0) + jnp.where(x < -b, x + b, 0.0)
 
 
 def _member_speeds(P):
@@ -334,7 +335,7 @@ def _vector_field(P, t, ts, y):
     rate = qd[1] + rb1 * qd[2] - qd[4] + rb2 * qd[5]
     defl = delta - e
     b = P["backlash"]
-    force = jnp.sum(k * _dead(defl - gap, b)) + jnp.where(jnp.abs(defl) > b, P["cm"] * (rate - de), 0.0)
+    force = jnp.sum(k * _dead(defl, b, gap)) + jnp.where(jnp.abs(defl) > b, P["cm"] * (rate - de), 0.0)
     xy = jnp.stack([q[0:2], q[3:5]])
     vxy = jnp.stack([qd[0:2], qd[3:5]])
     sup = jnp.einsum("mij,mj->mi", P["K"], xy) + jnp.einsum("mij,mj->mi", P["C"], vxy)
@@ -381,7 +382,7 @@ def _equilibrium(P, t0):
     def bisect(_, lohi):
         lo, hi = lohi
         mid = 0.5 * (lo + hi)
-        pos = jnp.sum(k * _dead(mid - gap, P["backlash"])) > P["load"]
+        pos = jnp.sum(k * _dead(mid, P["backlash"], gap)) > P["load"]
         return jnp.where(pos, lo, mid), jnp.where(pos, mid, hi)
 
     lo, hi = jax.lax.fori_loop(0, 200, bisect, (jnp.asarray(-1e-3), jnp.asarray(1e-3)))

@@ -25,6 +25,28 @@ def test_backlash_function():
     x = jnp.array([-3.0, -1.0, 0.0, 0.5, 2.0])
     np.testing.assert_array_equal(backlash(x, 1.0), [-2.0, 0.0, 0.0, 0.0, 1.0])
     np.testing.assert_array_equal(backlash(x, 0.0), x)
+    # a drive-flank gap g delays that contact only: x − b − g beyond b + g, 0 before, the back flank unchanged
+    np.testing.assert_array_equal(backlash(x, 1.0, 0.5), [-2.0, 0.0, 0.0, 0.0, 0.5])
+    np.testing.assert_array_equal(backlash(x, 0.0, 1.0), [-3.0, -1.0, 0.0, 0.0, 1.0])
+
+
+def test_a_pair_with_a_gap_beyond_the_approach_carries_no_load(pair_23_84):
+    """Unilateral contact per pair: with a 15 µm tip error (gaps up to 15 µm) and an approach of 5 µm, the mesh
+    force is the sum over the pairs whose gap is below 5 µm of k_i (δ − g_i), never negative, and continuous in δ."""
+    from jgear.faults import ProfileError
+
+    mesh = MeshStiffness(pair_23_84, faults=(ProfileError("pinion", 15e-6, "tip"),), load=925.0)
+    iface = MeshInterface(tabulate(mesh), 84 / 23)
+    theta = jnp.linspace(0.0, 2 * jnp.pi / 23, 201)
+    k, gap = (np.asarray(v) for v in iface.stiffness.contacts(theta))
+    assert (k > 0).sum(-1).sum(-1).min() >= 1 and gap.max() > 5e-6  # some pair in mesh has a gap beyond the approach
+    for delta in (5e-6, 30e-6):
+        f = np.asarray(iface.force(theta, jnp.full(theta.shape, delta), jnp.zeros(theta.shape), 0.0))
+        expected = (k * np.clip(delta - gap, 0.0, None)).sum((-1, -2))
+        np.testing.assert_allclose(f, expected, rtol=1e-12, atol=1e-9 * expected.max())
+        assert f.min() >= 0.0
+    lo, hi = (np.asarray(iface.force(theta, jnp.full(theta.shape, d), jnp.zeros(theta.shape), 0.0)) for d in (0.0, 1e-12))
+    assert np.all(hi - lo <= k.sum((-1, -2)) * 1e-12 * (1 + 1e-9))  # no jump at first contact
 
 
 def test_undamped_constant_stiffness_conserves_energy(pair_23_84):

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from jgear.dynamics import aligned_grid, seed001_pair, seed001_system
-from jgear.dynamics._fixed_grid import StepGrid, solve_on_grid
+from jgear.dynamics._fixed_grid import solve_on_grid
 from jgear.dynamics._mesh_interface import prepare
 from jgear.faults import EllipsoidPit
 from jgear.stiffness import MeshStiffness, tabulate
@@ -74,16 +74,15 @@ def test_six_slice_batch_is_finite(models):
     went non-finite), started from each case's static equilibrium: three revolutions bring the mesh back to its phase
     at t = 0. Every state and channel is finite, and the mean mesh force (8.5 mesh periods) is the static force."""
     transient, n_all = 0.01, 2048
-    full = aligned_grid(transient + np.arange(n_all) / FS, FS, 2, models[0].jump_times(transient + n_all / FS))
-    start = full.n_pre + int(round((0.03 - transient) * FS))  # the output interval that starts at 30 ms
-    rows = slice(start, start + 128)
-    grid = StepGrid(full.times[rows], full.at_jump[rows], 0)
+    k0 = int(round((0.03 - transient) * FS))  # the sample at 30 ms
+    ts = transient + (k0 + np.arange(129)) / FS
+    grid = aligned_grid(ts, FS, 2, models[0].jump_times(transient + n_all / FS), start=ts[0])
     batch = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *models)
     solve = eqx.filter_jit(eqx.filter_vmap(lambda m: solve_on_grid(m, m.initial_state(), grid, diffrax.Tsit5())))
     ys, result = solve(batch)
     assert np.isfinite(np.asarray(ys)).all()
     assert np.all(np.asarray(result) == diffrax.RESULTS.successful._value)
-    ts = jnp.concatenate([grid.times[:, 0], grid.times[-1:, -1]])
+    ts = jnp.asarray(ts)
     for i, m in enumerate(models):
         c = eqx.filter_jit(m.channels)(ts, ys[i])
         for name, v in c.items():

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, TorsionalPair, simulate
+from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, TorsionalPair, aligned_grid, simulate
 from jgear.errors import JGearError
 from jgear.faults import RootCrack
 from jgear.stiffness import MeshStiffness, tabulate
@@ -94,6 +94,33 @@ def test_grid_batch_equals_loop_and_its_gradients_match_finite_differences(pair_
         fd = (f(p0 + e) - f(p0 - e)) / (2 * h)
         assert float(g[i]) == pytest.approx(float(fd), rel=1e-4), i
         assert float(g_fwd[i]) == pytest.approx(float(g[i]), rel=1e-9), i
+
+
+def test_aligned_grid_holds_samples_and_jumps_with_little_padding(pair_23_84):
+    """The chunked grid: every output time and every jump is a step boundary, each output is read at the end of the
+    step that ends there, the steps between outputs are equal (2 per sample) or split at a jump, and the padding of
+    the chunks costs under 3 % of the steps (the per-interval layout before it padded a third)."""
+    model = _model(pair_23_84)
+    transient, n = 0.002, 700  # not a whole number of chunks
+    ts = transient + np.arange(n) / FS
+    jumps = model.jump_times(ts[-1])
+    grid = aligned_grid(ts, FS, 2, jumps, chunk=64)
+    times, out = np.asarray(grid.times), np.asarray(grid.outputs)
+    n_pre = int(np.ceil(transient * FS - 1e-9))
+    assert grid.n_pre == n_pre and grid.n_out == n_pre + n
+    read = np.take_along_axis(times, out, axis=1).ravel()[: grid.n_out - 1]
+    np.testing.assert_array_equal(read, np.concatenate([np.linspace(0, transient, n_pre + 1)[1:], ts[1:]]))
+    steps = np.unique(times)
+    assert np.all(np.isin(jumps[jumps < ts[-1]], steps))
+    np.testing.assert_array_equal(np.asarray(grid.at_jump), np.isin(times, jumps))
+    h = np.diff(steps)
+    plain = ~(np.isin(steps[:-1], jumps) | np.isin(steps[1:], jumps))
+    interval = np.where(steps[:-1] < transient, transient / n_pre, 1 / FS)  # the transient: equal cuts of ~1/fs
+    np.testing.assert_allclose(h[plain], 0.5 * interval[plain], rtol=1e-6)
+    assert int(grid.steps) == steps.size - 1 == 2 * (grid.n_out - 1) + np.sum((jumps > 0) & (jumps < ts[-1]))
+    assert grid.times.size - grid.times.shape[0] < 1.03 * int(grid.steps) + 2 * 64  # + the last chunk's tail
+    with pytest.raises(ValueError, match="width"):
+        aligned_grid(ts, FS, 2, jumps, width=grid.width - 1)
 
 
 def test_simulate_rejects_bad_input(pair_23_84):

@@ -24,6 +24,7 @@ NUISANCES = ("damping_ratio", "stiffness_scale")
 _SOLVERS = {"dopri8": diffrax.Dopri8(scan_kind="bounded"), "tsit5": diffrax.Tsit5(scan_kind="bounded")}
 _DAMPING_STEP = 0.5  # ξ = ξ₀ exp(0.5 ν₀): one unit of ν₀ is a factor 1.65
 _SCALE_STEP = 0.05  # k ← k exp(0.05 ν₁): one unit of ν₁ is 5 % of mesh stiffness
+_CHUNK, _CHUNK_MARGIN = 128, 6  # step-grid chunks of 128 samples, padded by 6 steps beyond the nominal grid's widest
 
 
 class Simulator(eqx.Module):
@@ -71,11 +72,16 @@ class Simulator(eqx.Module):
         k = np.arange(-4, int(math.ceil(speed * t1 / pitch)) + 4)
         start = (w0 + k[None, :] * pitch + offsets[:, None]).ravel()
         end = (w1 + k[None, :] * pitch + offsets[:, None]).ravel()
+
+        def jumps(start):
+            angles = np.concatenate([start, end])
+            return np.unique(angles[(angles > 0) & (angles < speed * t1)]) / speed
+
+        # one width for every shift: the nominal grid's, plus room for moved engagements to crowd a chunk
+        width = aligned_grid(ts, rate, 1, jumps(start), chunk=_CHUNK).width + _CHUNK_MARGIN
         if shift is not None:
             start = start + shift(start)
-        angles = np.concatenate([start, end])
-        jumps = np.unique(angles[(angles > 0) & (angles < speed * t1)]) / speed
-        return aligned_grid(ts, rate, 1, jumps, width=4)
+        return aligned_grid(ts, rate, 1, jumps(start), width=width, chunk=_CHUNK)
 
     def spectrum(self, model, member: str):
         """(complex spectrum of one revolution of ``member`` at its orders 0 … n/2, phase referred to t = 0,

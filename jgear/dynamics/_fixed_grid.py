@@ -8,6 +8,11 @@ field sees the stiffness of that step's side of a jump even at its end stages (:
 No step straddles a jump, so the solver keeps its order; every case of a batch takes the same steps, so ``vmap``
 costs one vectorised loop. The price is no error control: the accuracy is that of the step (measured in
 ``benchmarks/dynamics.py`` against a tight adaptive reference).
+
+Layout: the steps are stored in chunks of ``chunk`` output intervals, each chunk padded with zero-length steps to
+one width. A jump adds a step to its chunk only, so the padding costs (most jumps per chunk − mean) / width of the
+work; the earlier layout padded every sample interval to the widest one (a third of the steps were empty at
+2 steps per sample, two thirds at 1).
 """
 
 from __future__ import annotations
@@ -17,87 +22,107 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Int
 
 from ._base import StepWindow
 
 
 class StepGrid(eqx.Module):
-    """A jump-aligned step grid: ``times`` (K, M+1) step times of each output interval (padded with its end),
-    ``at_jump`` (K, M+1) which of them are jumps, ``n_pre`` outputs before the first sample (static). Leaves are
-    arrays, so the grids of a batch (cases at different speeds: different jump times) stack and ``vmap``."""
+    """A jump-aligned step grid in chunks: ``times`` (C, S+1) the step times of each chunk (padded with its end),
+    ``at_jump`` (C, S+1) which of them are jumps, ``outputs`` (C, L) the step (1 … S) at whose end each output of
+    the chunk lies; ``n_out`` the number of outputs (the start, then one per output interval) and ``n_pre`` how many
+    of them precede the first sample (the transient), both static. Leaves are arrays, so the grids of a batch (cases
+    at different speeds: different jump times) stack (:func:`stack_grids`) and ``vmap``."""
 
-    times: Float[Array, "K M1"]
+    times: Float[Array, "C S1"]
     at_jump: Array
+    outputs: Int[Array, "C L"]
+    n_out: int = eqx.field(static=True)
     n_pre: int = eqx.field(static=True)
+
+    @property
+    def width(self) -> int:
+        """Steps per chunk (S), padding included."""
+        return self.times.shape[-1] - 1
 
     @property
     def steps(self) -> Array:
         """Number of non-empty steps."""
         return jnp.sum(jnp.diff(self.times, axis=-1) > 0, axis=(-1, -2))
 
+    def padded(self, width: int) -> StepGrid:
+        """The same grid with every chunk padded to ``width`` steps (zero-length steps at its end)."""
+        extra = width - self.width
+        if extra < 0:
+            raise ValueError(f"StepGrid.padded: width {width} is below the grid's {self.width} steps per chunk")
+        if extra == 0:
+            return self
+        pad = lambda x: jnp.concatenate([x, jnp.repeat(x[..., -1:], extra, axis=-1)], axis=-1)  # noqa: E731
+        return StepGrid(pad(self.times), pad(self.at_jump), self.outputs, self.n_out, self.n_pre)
+
 
 def aligned_grid(ts: np.ndarray, sample_rate: float, steps_per_sample: int, jump_ts: np.ndarray,
-                 width: int | None = None) -> StepGrid:
-    """The step grid for outputs 0, the transient cut into sample intervals, then the sample times ts: each output
-    interval [o_k, o_k+1] is cut into ``steps_per_sample`` equal steps plus the jumps that fall inside it. An even
-    point closer than 1e-6 of a step to a jump is moved onto the jump (a zero-length step, skipped). ``width``
-    (≥ the natural one) pads every interval to that many points, so that grids of several cases stack.
-    Vectorised NumPy (no loop over intervals)."""
+                 width: int | None = None, chunk: int = 64, start: float = 0.0) -> StepGrid:
+    """The step grid for outputs ``start``, the transient [start, ts[0]) cut into sample intervals, then the sample
+    times ts: each output interval [o_k, o_k+1] is cut into ``steps_per_sample`` equal steps plus the jumps that fall
+    inside it. An interior even point closer than 1e-6 of a step to a jump is moved onto the jump. The steps are
+    stored in chunks of ``chunk`` output intervals; ``width`` (≥ the natural one) pads every chunk to that many
+    steps, so that grids of several cases or parameter values share one compiled solve. Vectorised NumPy."""
     ts = np.asarray(ts, dtype=float)
-    m = int(np.ceil(ts[0] * sample_rate - 1e-9))
-    pre = np.linspace(0.0, ts[0], m + 1)[:-1] if m > 0 else np.zeros(0)
+    if steps_per_sample < 1 or chunk < 1:
+        raise ValueError(f"aligned_grid: steps_per_sample and chunk must be >= 1, got {steps_per_sample}, {chunk}")
+    m = int(np.ceil((ts[0] - start) * sample_rate - 1e-9))
+    pre = np.linspace(start, ts[0], m + 1)[:-1] if m > 0 else np.zeros(0)
     outs = np.concatenate([pre, ts])
     a, b = outs[:-1], outs[1:]
-    jumps = np.sort(np.asarray(jump_ts, dtype=float).ravel())
-    jumps = jumps[(jumps > a[0]) & (jumps < b[-1])] if jumps.size else jumps
-    lo = np.searchsorted(jumps, a, side="right")  # jumps strictly inside (a, b)
-    hi = np.searchsorted(jumps, b, side="left")
-    count = hi - lo
-    n_in = int(count.max()) if count.size else 0
     h = (b - a)[:, None] / steps_per_sample
-    even = a[:, None] + h * np.arange(steps_per_sample)[None, :]  # a and the interior even points
-    if n_in:
-        j = lo[:, None] + np.arange(n_in)[None, :]
-        inner = np.where(np.arange(n_in)[None, :] < count[:, None], jumps[np.minimum(j, jumps.size - 1)], b[:, None])
-        valid = (np.arange(n_in)[None, :] < count[:, None])[:, None, :]
-        # an interior even point within 1e-6 of a step of a jump moves onto it
-        near = (np.abs(even[:, 1:, None] - inner[:, None, :]) < 1e-6 * h[:, :, None]) & valid
-        even[:, 1:] = np.where(near.any(-1), np.where(near, inner[:, None, :], -np.inf).max(-1), even[:, 1:])
-        pts = np.sort(np.concatenate([even, inner, b[:, None]], axis=1), axis=1)
-    else:
-        pts = np.concatenate([even, b[:, None]], axis=1)
-    if width is not None:
-        if width < pts.shape[1]:
-            raise ValueError(f"aligned_grid.width: at least {pts.shape[1]} points are needed, got {width}")
-        pts = np.concatenate([pts, np.repeat(b[:, None], width - pts.shape[1], axis=1)], axis=1)
-    at_jump = np.isin(pts, jumps) if jumps.size else np.zeros(pts.shape, bool)
-    return StepGrid(jnp.asarray(pts), jnp.asarray(at_jump), int(pre.size))
+    interior = (a[:, None] + h * np.arange(1, steps_per_sample)[None, :]).ravel()
+    h_int = np.repeat(h[:, 0], steps_per_sample - 1)
+    jumps = np.sort(np.asarray(jump_ts, dtype=float).ravel())
+    jumps = jumps[(jumps > outs[0]) & (jumps < outs[-1])]
+    if jumps.size and interior.size:  # an interior even point within 1e-6 of a step of a jump is dropped
+        i = np.searchsorted(interior, jumps)
+        for j in (np.clip(i - 1, 0, interior.size - 1), np.clip(i, 0, interior.size - 1)):
+            near = np.abs(interior[j] - jumps) < 1e-6 * h_int[j]
+            interior = np.where(np.isin(np.arange(interior.size), j[near]), np.nan, interior)
+        keep = ~np.isnan(interior)
+        interior = interior[keep]
+    pts = np.unique(np.concatenate([outs, interior, jumps]))
+    pos = np.searchsorted(pts, outs)  # where each output is (exact: the same floats)
+    n_out = outs.size
+    n_chunks = -(-(n_out - 1) // chunk)
+    pos = np.concatenate([pos, np.full(n_chunks * chunk + 1 - n_out, pos[-1])])
+    first = pos[:-1:chunk]  # each chunk's first point
+    last = pos[chunk::chunk]
+    natural = int((last - first).max())
+    if width is None:
+        width = natural
+    if width < natural:
+        raise ValueError(f"aligned_grid.width: at least {natural} steps per chunk are needed, got {width}")
+    idx = np.minimum(first[:, None] + np.arange(width + 1)[None, :], last[:, None])
+    times = pts[idx]
+    at_jump = np.isin(times, jumps) if jumps.size else np.zeros(times.shape, bool)
+    outputs = pos[1:].reshape(n_chunks, chunk) - first[:, None]
+    return StepGrid(jnp.asarray(times), jnp.asarray(at_jump), jnp.asarray(outputs, dtype=jnp.int32), int(n_out),
+                    int(pre.size))
 
 
 def stack_grids(grids: list[StepGrid]) -> StepGrid:
-    """Stack the grids of several cases (same outputs) into one batched grid, padding each interval to the widest."""
-    width = max(g.times.shape[1] for g in grids)
-    if len({g.n_pre for g in grids}) != 1 or len({g.times.shape[0] for g in grids}) != 1:
+    """Stack the grids of several cases (same outputs) into one batched grid, padding each chunk to the widest."""
+    if len({(g.n_pre, g.n_out, g.outputs.shape) for g in grids}) != 1:
         raise ValueError("stack_grids: the grids must have the same output times")
-
-    def pad(x, fill_last):
-        extra = width - x.shape[1]
-        fill = jnp.repeat(x[:, -1:], extra, axis=1) if fill_last else jnp.zeros((x.shape[0], extra), x.dtype)
-        return jnp.concatenate([x, fill], axis=1)
-
-    return StepGrid(jnp.stack([pad(g.times, True) for g in grids]), jnp.stack([pad(g.at_jump, True) for g in grids]),
-                    grids[0].n_pre)
+    width = max(g.width for g in grids)
+    return jax.tree_util.tree_map(lambda *x: jnp.stack(x), *(g.padded(width) for g in grids))
 
 
 def solve_on_grid(model, y0: Float[Array, " n"], grid: StepGrid,
-                  solver: diffrax.AbstractSolver) -> tuple[Float[Array, "K+1 n"], Array]:
-    """States at the output times (grid.times[:, 0] and the last end) and diffrax's result code (``nonfinite`` if
-    the step is too large for the model). A step that starts at a jump re-evaluates its first stage (``made_jump``);
-    the others reuse the last stage of the step before (FSAL solvers). The grid may be traced (a vmapped batch)."""
+                  solver: diffrax.AbstractSolver) -> tuple[Float[Array, "K n"], Array]:
+    """States at the grid's ``n_out`` output times and diffrax's result code (``nonfinite`` if the step is too large
+    for the model). A step that starts at a jump re-evaluates its first stage (``made_jump``); the others reuse the
+    last stage of the step before (FSAL solvers). The grid may be traced (a vmapped batch)."""
     term = diffrax.ODETerm(model)
     times, at_jump = jnp.asarray(grid.times), jnp.asarray(grid.at_jump)
-    eps = 1e-7 * jnp.diff(times, axis=1)
+    eps = 1e-7 * jnp.diff(times, axis=-1)
     lo = times[:, :-1] + jnp.where(at_jump[:, :-1], eps, 0.0)
     hi = times[:, 1:] - jnp.where(at_jump[:, 1:], eps, 0.0)
     a, b, jump = times[:, :-1], times[:, 1:], at_jump[:, :-1]
@@ -108,14 +133,16 @@ def solve_on_grid(model, y0: Float[Array, " n"], grid: StepGrid,
         a, b, lo, hi, jump = step
         y1, _, _, state1, _ = solver.step(term, a, b, y, StepWindow(lo, hi), state, made_jump=jump)
         keep = b > a  # padding: zero-length steps change nothing
-        return jax.tree_util.tree_map(lambda new, old: jnp.where(keep, new, old), (y1, state1), (y, state)), None
-
-    def interval(carry, row):
-        carry, _ = jax.lax.scan(substep, carry, row)
+        carry = jax.tree_util.tree_map(lambda new, old: jnp.where(keep, new, old), (y1, state1), (y, state))
         return carry, carry[0]
 
-    _, ys = jax.lax.scan(interval, (y0, state0), (a, b, lo, hi, jump))
-    ys = jnp.concatenate([y0[None], ys])
+    def one_chunk(carry, row):
+        *steps, out = row
+        carry, ys = jax.lax.scan(substep, carry, tuple(steps))
+        return carry, ys[out - 1]
+
+    _, ys = jax.lax.scan(one_chunk, (y0, state0), (a, b, lo, hi, jump, grid.outputs))
+    ys = jnp.concatenate([y0[None], ys.reshape(-1, y0.size)[: grid.n_out - 1]])
     finite = jnp.all(jnp.isfinite(ys))
     result = jnp.where(finite, diffrax.RESULTS.successful._value, diffrax.RESULTS.nonfinite._value)
     return ys, result

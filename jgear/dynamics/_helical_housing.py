@@ -228,7 +228,7 @@ class HelicalHousingSystem(AbstractGearModel):
             k, gap, local, left = table.contact_details(theta)
         else:
             k, gap = table.contacts(theta)
-        elastic = k * backlash(defl - gap, self.mesh.half_backlash)
+        elastic = k * backlash(defl, self.mesh.half_backlash, gap)
         total = k.sum()
         share = k / jnp.where(total > 0, total, 1.0)
         in_contact = jnp.abs(defl) > self.mesh.half_backlash

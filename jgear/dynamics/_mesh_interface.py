@@ -2,11 +2,13 @@
 excitation, all as functions of the gears' angles.
 
 The mesh force of a dynamic transmission error δ (m along the line of action) at pinion angle θ is
-F = Σ_i k_i(θ) f(δ − e(θ) − g_i(θ), b) + c_m δ̇, with k_i, g_i the stiffness and gap of every contact (tooth pair ×
-slice; a healthy or faulty :class:`~jgear.stiffness.MeshStiffnessTable`, or a constant), e the gear-error excitation
-(:class:`~jgear.faults.FourierGearError` of each member, at its own angle) and f the backlash function of half
-backlash b: f = x − b for x > b, 0 for |x| ≤ b, x + b for x < −b (contact on the back flank). With b = 0 the
-contact is never lost.
+F = Σ_i k_i(θ) f(δ − e(θ), b, g_i(θ)) + c_m δ̇, with k_i, g_i the stiffness and drive-flank gap of every contact
+(tooth pair × slice; a healthy or faulty :class:`~jgear.stiffness.MeshStiffnessTable`, or a constant), e the
+gear-error excitation (:class:`~jgear.faults.FourierGearError` of each member, at its own angle) and f the contact
+function of half backlash b: f = x − b − g for x > b + g (drive flank, each pair on its own once the approach
+exceeds its gap), 0 in between, x + b for x < −b (contact on the back flank, whose profile errors are not modelled).
+Each contact is unilateral: a pair whose gap exceeds the approach carries no load (it does not pull the teeth
+together). With b = 0 and no gaps the mesh never separates.
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 
-def backlash(x: Float[ArrayLike, "..."], half: Float[ArrayLike, ""]) -> Float[Array, "..."]:
-    """f(x, b): the elastic deflection of a mesh with half backlash b ≥ 0 (m)."""
+def backlash(x: Float[ArrayLike, "..."], half: Float[ArrayLike, ""], gap: Float[ArrayLike, "..."] = 0.0) -> Float[Array, "..."]:
+    """f(x, b, g): the elastic deflection of one contact (m) at approach x with half backlash b ≥ 0 and a drive-flank
+    gap g (a profile deviation): x − b − g on the drive flank, x + b on the back flank, 0 in between. Before, a gap
+    entered as f(x − g, b), which with b = 0 let a pair whose gap exceeds the approach pull in tension (at a 15 µm tip
+    error the whole mesh force of the 23/84 pair dipped to −0.8 F_m)."""
     x = jnp.asarray(x)
-    return jnp.where(x > half, x - half, jnp.where(x < -half, x + half, 0.0))
+    return jnp.maximum(x - half - gap, 0.0) + jnp.minimum(x + half, 0.0)
 
 
 class ConstantStiffness(eqx.Module):
@@ -89,7 +94,7 @@ class MeshInterface(eqx.Module):
         contact's local angle from its pitch point; λ = 0 for a stiffness without contact geometry), from one
         evaluation of the contacts."""
         k, gap = self.stiffness.contacts(theta)
-        elastic = (k * backlash(deflection[..., None, None] - gap, self.half_backlash)).sum((-1, -2))
+        elastic = (k * backlash(deflection[..., None, None], self.half_backlash, gap)).sum((-1, -2))
         in_contact = jnp.abs(deflection) > self.half_backlash
         force = elastic + jnp.where(in_contact, damping * rate, 0.0)
         if not hasattr(self.stiffness, "local_angles"):

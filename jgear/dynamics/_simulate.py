@@ -114,8 +114,8 @@ def simulate(
     if grid is not None:
         if stepsize_controller is not None:
             raise JGearError("simulate.grid: a fixed-grid solve takes no step-size controller")
-        if grid.times.shape[-2] != grid.n_pre + n - 1:
-            raise JGearError(f"simulate.grid: made for {grid.times.shape[-2] - grid.n_pre + 1} samples, the record has {n}")
+        if grid.n_out - grid.n_pre != n:
+            raise JGearError(f"simulate.grid: made for {grid.n_out - grid.n_pre} samples, the record has {n}")
         ys, result = solve_on_grid(model, y0, grid, solver)
         ys = throw_if_failed(ys[grid.n_pre:], result, throw)
         return _response(model, ts, ys, transient, channels, result, grid.steps)

@@ -191,7 +191,7 @@ class BatchRunner:
         self.batch = spec.batch_size
         self._fn = None
         self._grids: dict[float, object] = {}
-        self._width = max(self.grid(v).times.shape[-1] for v in (min(spec.speed_rpm), max(spec.speed_rpm))) + 1
+        self._width = max(self.grid(v).width for v in (min(spec.speed_rpm), max(spec.speed_rpm))) + 1
 
     def auto_oversampling(self) -> int:
         """The smallest power of two R >= 2 with R × sample_rate >= 4 × the highest natural frequency of the model
@@ -295,8 +295,8 @@ class BatchRunner:
         c = self.cases
         grids = [self.grid(float(c["speed_rpm"][i])) for i in idx]
         grid = stack_grids(grids)
-        self._width = max(self._width, grid.times.shape[-1])  # wider than estimated: one more compile
-        grid = _pad_grid(grid, self._width)
+        self._width = max(self._width, grid.width)  # wider than estimated: one more compile
+        grid = grid.padded(self._width)
         args = (jnp.asarray(c["kind"][idx]), jnp.asarray(c["severity"][idx]), jnp.asarray(c["speed_rpm"][idx]),
                 jnp.asarray(c["torque"][idx]), jnp.asarray(idx), grid)
         t1 = time.perf_counter()
@@ -305,13 +305,3 @@ class BatchRunner:
         t2 = time.perf_counter()
         return out, {"prepare": t1 - t0, "solve": t2 - t1}
 
-
-def _pad_grid(grid, width: int):
-    from ..dynamics import StepGrid
-
-    extra = width - grid.times.shape[-1]
-    if extra <= 0:
-        return grid
-    t = jnp.concatenate([grid.times, jnp.repeat(grid.times[..., -1:], extra, axis=-1)], axis=-1)
-    j = jnp.concatenate([grid.at_jump, jnp.repeat(grid.at_jump[..., -1:], extra, axis=-1)], axis=-1)
-    return StepGrid(t, j, grid.n_pre)
