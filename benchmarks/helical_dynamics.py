@@ -13,7 +13,11 @@ jgear times exclude compilation (a first call) and block on the result. Every sl
 leaves contact once per mesh cycle: 2 × 8 × 3400 = 54,400 stiffness jumps per second, which the grid holds and the
 adaptive solvers must find by rejection (jgear's controller is told them).
 
-Run:  python benchmarks/helical_dynamics.py [--duration 1.0] [--skip-kvaerno] [--skip-scipy]
+scipy's implicit solvers take minutes per 0.1 s here (Radau about 55 min for 1 s on a 2-core CPU): with
+``--scipy-duration D`` they integrate the first D s only, compared with the reference over those D s, and their time
+is also shown scaled to the full duration (the cost per simulated second is steady after the first mesh cycles).
+
+Run:  python benchmarks/helical_dynamics.py [--duration 1.0] [--scipy-duration D] [--skip-kvaerno] [--skip-scipy]
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ def main():
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--skip-kvaerno", action="store_true")
     ap.add_argument("--skip-scipy", action="store_true")
+    ap.add_argument("--scipy-duration", type=float, default=None, help="integrate scipy over the first D s only")
     a = ap.parse_args()
     model = prepare(seed001_system(n_slices=8))
     n = int(round(a.duration * FS))
@@ -64,11 +69,13 @@ def main():
     _, ref = timed(grid_run(8), model)
     ref = {k: np.asarray(v) for k, v in ref.channels.items()}
 
-    def row(name, seconds, channels, steps):
-        d = [float(np.max(np.abs(np.asarray(channels[c]) - ref[c]))) for c in CH]
-        rows.append((name, seconds, steps, *d))
-        print(f"{name:44s} {seconds:9.3f} s  steps {steps:>8}  max|ΔF| {d[0]:.3e} N  max|Δa_y| {d[1]:.3e} m/s²",
-              flush=True)
+    def row(name, seconds, channels, steps, span=a.duration):
+        m = np.asarray(channels[CH[0]]).shape[0]
+        d = [float(np.max(np.abs(np.asarray(channels[c]) - ref[c][:m]))) for c in CH]
+        per = seconds * a.duration / span
+        rows.append((name if span == a.duration else f"{name}, first {span:g} s", seconds, per, steps, *d))
+        print(f"{rows[-1][0]:56s} {seconds:9.3f} s ({per:9.3f} s per {a.duration:g} s)  steps {steps:>8}  "
+              f"max|ΔF| {d[0]:.3e} N  max|Δa_y| {d[1]:.3e} m/s²", flush=True)
 
     sec, r = timed(grid_run(2), model)
     row("jgear Tsit5, jump-aligned grid, 2/sample", sec, r.channels, int(r.steps))
@@ -86,18 +93,22 @@ def main():
         y0 = np.asarray(model.initial_state())
         rhs(0.0, y0), jf(0.0, y0)  # compile
         chans = jax.jit(lambda t, y: model.channels(t, y))
+        span = a.duration if a.scipy_duration is None else min(a.scipy_duration, a.duration)
+        m = int(round(span * FS))
         for method in ("Radau", "LSODA"):
             t = time.perf_counter()
-            sol = solve_ivp(rhs, (0.0, n / FS), y0, method=method, t_eval=ts, rtol=1e-6, atol=1e-9, jac=jf)
+            sol = solve_ivp(rhs, (0.0, m / FS), y0, method=method, t_eval=ts[:m], rtol=1e-6, atol=1e-9, jac=jf)
             sec = time.perf_counter() - t
             if not sol.success:
                 print(method, "failed:", sol.message)
                 continue
-            out = chans(jnp.asarray(ts), jnp.asarray(sol.y.T))
-            row(f"scipy solve_ivp {method} (rtol 1e-6), jitted RHS+jac", sec, {c: out[c] for c in CH}, int(sol.nfev))
-    print("\n| solver | time (s) | steps (scipy: RHS calls) | max abs ΔF (N) | max abs Δa_y (m/s²) |\n|---|---|---|---|---|")
-    for name, sec, steps, d0, d1 in rows:
-        print(f"| {name} | {sec:.3f} | {steps} | {d0:.3e} | {d1:.3e} |")
+            out = chans(jnp.asarray(ts[:m]), jnp.asarray(sol.y.T))
+            row(f"scipy solve_ivp {method} (rtol 1e-6), jitted RHS+jac", sec, {c: out[c] for c in CH}, int(sol.nfev),
+                span)
+    print(f"\n| solver | time (s) | time per {a.duration:g} s | steps (scipy: RHS calls) | max abs ΔF (N) | "
+          "max abs Δa_y (m/s²) |\n|---|---|---|---|---|---|")
+    for name, sec, per, steps, d0, d1 in rows:
+        print(f"| {name} | {sec:.3f} | {per:.3f} | {steps} | {d0:.3e} | {d1:.3e} |")
 
 
 if __name__ == "__main__":

@@ -77,11 +77,13 @@ class Simulator(eqx.Module):
             angles = np.concatenate([start, end])
             return np.unique(angles[(angles > 0) & (angles < speed * t1)]) / speed
 
-        # one width for every shift: the nominal grid's, plus room for moved engagements to crowd a chunk
+        # one width for every shift: the nominal grid's, plus room for moved engagements to crowd a chunk (a shift
+        # that crowds one more still works, at the cost of one more compile)
         width = aligned_grid(ts, rate, 1, jumps(start), chunk=_CHUNK).width + _CHUNK_MARGIN
         if shift is not None:
             start = start + shift(start)
-        return aligned_grid(ts, rate, 1, jumps(start), width=width, chunk=_CHUNK)
+        grid = aligned_grid(ts, rate, 1, jumps(start), chunk=_CHUNK)
+        return grid.padded(max(width, grid.width))
 
     def spectrum(self, model, member: str):
         """(complex spectrum of one revolution of ``member`` at its orders 0 … n/2, phase referred to t = 0,
