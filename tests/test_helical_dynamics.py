@@ -142,16 +142,31 @@ def test_linearised_eigenvalues_match_hand_assembled_matrices():
 
 
 def test_mean_mesh_force_is_static_force(batch):
-    """Mean transverse mesh force = T/r_bp − ⟨M_g⟩/r_bg (the gear's torque balance under friction), and within the
-    friction loss of T/r_bp; the normal force is that / cos β_b."""
+    """Mean transverse mesh force = T/r_bp − ⟨M_g⟩/r_bg (the gear's torque balance under friction), within the
+    friction loss of T/r_bp; the normal force is F_t / cos β_b.
+
+    The sample mean of the force is biased: the stiffness is a staircase (every slice of every pair enters and leaves
+    once per mesh cycle) and the 2048 samples see only 256 phases of the cycle (51.2 kHz / 3400 Hz = 256/17). That
+    bias is the sample mean of k(Ω t) against its exact mean over a mesh period: −6.0e-5 with 8 slices, −2.2e-4 with
+    6 (which is why a 6-slice run misses the plain 2e-4 check). With it removed, the balance holds to 3e-6 here and
+    5e-5 with 6 slices (what is left: the transient of the slow motor and load torsional modes, and the bias of the
+    dynamic part of the force)."""
     models, c, _ = batch
     m = models[0]
     ft = c["transverse_mesh_force"][0]
-    rb1, rb2 = (float(v) for v in m.pair.base_radius)
+    rb2 = float(m.pair.base_radius[1])
     static = float(m.static_force)
     balance = static - c["gear_friction_moment"][0].mean() / rb2
     assert ft.mean() == pytest.approx(balance, rel=2e-4)
     assert ft.mean() == pytest.approx(static, rel=5e-3)
+    table = m.mesh.stiffness
+    k = eqx.filter_jit(lambda tb, th: jax.vmap(tb)(th))
+    n = ft.size
+    sampled = float(jnp.mean(k(table, m.speed * (TRANSIENT + jnp.arange(n) / FS))))
+    exact = float(jnp.mean(k(table, (jnp.arange(2**16) + 0.5) / 2**16 * (2 * jnp.pi / m.pair.teeth[0]))))
+    bias = sampled / exact - 1
+    assert abs(bias) > 2e-5  # the staircase bias is there
+    assert ft.mean() / balance - 1 == pytest.approx(bias, abs=3e-5)
     bb = float(m.pair.base_helix_angle)
     assert c["dynamic_mesh_force"][0].mean() == pytest.approx(ft.mean() / math.cos(bb), rel=1e-12)
 

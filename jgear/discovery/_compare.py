@@ -35,7 +35,10 @@ class Settings:
     anti-alias filter is flat (compared up to there); ``low_hz``: below this nothing is compared (sensor roll-off);
     ``model_error``: ε, the relative error floor of the model; ``transient``: simulated and discarded before the
     periodic window (s); ``smooth``: half width (orders) of the noise-variance smoothing; ``solver``: "tsit5" (5th
-    order, 7 stages) or "dopri8" on the fixed grid (forward-mode capable, for the fits' Jacobians)."""
+    order, 7 stages) or "dopri8" on the fixed grid (forward-mode capable, for the fits' Jacobians).
+    ``damping_range``, ``stiffness_scale_range``: the plausible mesh damping ratios and stiffness scales; a fit that
+    leaves them pays a steep penalty (a box constraint), so that a baseline that cannot explain the record (a strong
+    unmodelled cause) does not calibrate to a degenerate model (ξ → 0 with the sensor gain → 0)."""
 
     passband: float = 0.35
     low_hz: float = 10.0
@@ -43,6 +46,8 @@ class Settings:
     transient: float = 0.02
     smooth: int = 12
     solver: str = "tsit5"
+    damping_range: tuple = (0.01, 0.2)
+    stiffness_scale_range: tuple = (0.8, 1.25)
 
 
 @dataclasses.dataclass(frozen=True)

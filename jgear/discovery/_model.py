@@ -54,6 +54,14 @@ class Simulator(eqx.Module):
         return {"damping_ratio": float(self.model.damping_ratio) * math.exp(_DAMPING_STEP * nu[0]),
                 "stiffness_scale": math.exp(_SCALE_STEP * nu[1])}
 
+    def nuisance_box(self, damping_range, scale_range) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) of ν for a damping-ratio range and a stiffness-scale range (the inverse of
+        :meth:`nuisance_values`)."""
+        xi0 = float(self.model.damping_ratio)
+        lo = [math.log(damping_range[0] / xi0) / _DAMPING_STEP, math.log(scale_range[0]) / _SCALE_STEP]
+        hi = [math.log(damping_range[1] / xi0) / _DAMPING_STEP, math.log(scale_range[1]) / _SCALE_STEP]
+        return np.asarray(lo), np.asarray(hi)
+
     def grid(self, member: str, shift=None):
         """The jump-aligned step grid of one revolution of ``member`` (NumPy, outside jit), with every engagement
         moved by ``shift(θ)`` (rad of pinion angle at the nominal engagement angle θ) when given: a cause that moves

@@ -87,6 +87,7 @@ def _predict(theta, sim, lib, data, tooth):
 # The diagnosis runs its few compiled programs hundreds of times: always compile them with XLA's full optimisation,
 # also where XLA_FLAGS lowers the default (the test suite does, to cut its compile time).
 OPTIMISED = {"xla_backend_optimization_level": 3}
+_BOX_WIDTH = 0.05  # ν units per unit of whitened residual outside the nuisances' box
 _prediction = eqx.filter_jit(_predict, compiler_options=OPTIMISED)
 
 
@@ -126,8 +127,10 @@ def _lbfgs_step(c, state, theta, tangents, sim, lib, data, tooth):
 class Problem:
     """A diagnosis' compiled pieces: the simulator, the data, the libraries per period; evaluation of a candidate."""
 
-    def __init__(self, sim, data, candidates):
+    def __init__(self, sim, data, candidates, box=None):
         self.sim, self.data = sim, data
+        # (lo, hi) of the nuisances ν in their own coordinates: the fits' soft box (None: unbounded)
+        self.box = None if box is None else tuple(np.asarray(b, float) for b in box)
         none = NoCause()
         groups = {"pinion": [none], "gear": []}
         for c in candidates:
@@ -212,21 +215,37 @@ class Problem:
         p = len(cand.names)
         pred, result = self.predict(cand, x[:p], x[p:], tooth)
         if result != 0:
-            return np.full(2 * self.data.size, np.inf)
+            return np.full(2 * self.data.size + (0 if self.box is None else len(NUISANCES)), np.inf)
         _, g = self.data.chi2(tuple(pred), "a")
         r = np.concatenate([(np.asarray(self.data.a[j]) - float(g) * pred[j]) / np.sqrt(np.asarray(self.data.weight[j]))
                             for j in range(2)])
-        return np.concatenate([r.real, r.imag])
+        return np.concatenate([r.real, r.imag, *self._penalty(x[p:])[:1]])
+
+    def _penalty(self, nu) -> tuple:
+        """(rows, their derivative in ν) of the soft box: (ν − clip(ν, lo, hi)) / 0.05, nothing inside the box.
+        Empty when there is no box."""
+        if self.box is None:
+            return ()
+        nu = np.asarray(nu, float)
+        lo, hi = self.box
+        outside = (nu < lo) | (nu > hi)
+        return (nu - np.clip(nu, lo, hi)) / _BOX_WIDTH, np.diag(outside / _BOX_WIDTH)
 
     def jacobian(self, cand, x, tooth, r=None, h: float = 1e-2) -> np.ndarray:
         """∂r/∂x: forward-mode differentiation through the solver, or forward differences (step h in u) for a
         candidate whose parameters move discontinuities of the model (``cand.smooth`` False: derivatives of a
         fixed-grid solve do not see a moved tooth engagement)."""
+        p = len(cand.names)
         if cand.smooth:
             lib, theta = self.theta(cand, x)
             _, jac = _residual_and_jacobian(jnp.asarray(theta), jnp.asarray(self.tangents(cand)), self.sim, lib,
                                             self.data, jnp.asarray(float(tooth)))
-            return np.asarray(jac)[:, :x.size]
+            jac = np.asarray(jac)[:, :x.size]
+            if self.box is not None:
+                rows = np.zeros((len(NUISANCES), x.size))
+                rows[:, p:] = self._penalty(x[p:])[1]
+                jac = np.concatenate([jac, rows])
+            return jac
         r = self.residual(cand, x, tooth) if r is None else r
         cols = []
         for i in range(x.size):
@@ -318,12 +337,13 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     features = measure(record.values, record.sample_rate, float(record.time[0]), rpm / 60.0, z, settings)
     data = Data.of(features)
     sim = build_simulator(case, features, record.sample_rate, record.channel, settings)
-    prob = Problem(sim, data, candidates)
+    box = sim.nuisance_box(settings.damping_range, settings.stiffness_scale_range)
+    prob = Problem(sim, data, candidates, box)
     w = np.concatenate([np.asarray(features.weight[s]) for s in SHAFTS])
     none = prob.none
 
     # 1. nuisance calibration on the mesh harmonics (a fault's sidebands must not pull the nuisances)
-    cal = Problem(sim, data.mesh_only(z), candidates)
+    cal = Problem(sim, data.mesh_only(z), candidates, box)
     _, nu, _, _ = cal.fit(cal.none, np.zeros(0), np.zeros(len(NUISANCES)), 0, steps, method)
     ca0, g0, cb0, res0 = prob.scores(none, np.zeros(0), nu)
     if res0 != 0:
