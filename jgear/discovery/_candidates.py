@@ -202,8 +202,12 @@ class ProfileErrorCandidate(AbstractCandidate):
     4(ξ − ½)² ("convex"; negative: "concave"), ξ the position along the active profile. u = amplitudes / 10 µm.
 
     Along the path of contact the gear's ξ is 1 − the pinion's, so a pinion tip error −a is the gear's tip error +a
-    (up to a uniform offset, which the free rotation absorbs), and a crowning is the same on either member: one
-    candidate on the pinion covers both members; a negative tip amplitude is reported as the gear's tip error."""
+    up to a uniform offset, and a crowning is the same on either member: one candidate covers both members. The
+    offset is not free, though: with unilateral contacts a negative gap (material added) makes the pair touch before
+    the nominal contact, and with zero backlash the back flank then touches too. So a negative tip amplitude is
+    modelled as the gear's tip error +a and a negative crowning as a concave profile (every gap ≥ 0, zero at its
+    lowest point); a negative tip amplitude is reported as the gear's tip error. (As pinion tip error −a, a 10 µm
+    gear tip error was fitted 17–27 % low.)"""
 
     cause: ClassVar[str] = "profile_error"
     names: ClassVar[tuple[str, ...]] = ("tip", "convex")
@@ -213,7 +217,18 @@ class ProfileErrorCandidate(AbstractCandidate):
         return "pinion"  # every tooth alike: the response repeats with the mesh
 
     def mesh_faults(self, sim, u):
-        return (ProfileError(self.member, 10 * _UM * u[0], "tip"), ProfileError(self.member, 10 * _UM * u[1], "convex"))
+        tip, convex = 10 * _UM * u[0], 10 * _UM * u[1]
+        other = "gear" if self.member == "pinion" else "pinion"
+        return (ProfileError(self.member, jnp.maximum(tip, 0.0), "tip"), ProfileError(other, jnp.maximum(-tip, 0.0), "tip"),
+                ProfileError(self.member, jnp.maximum(convex, 0.0), "convex"),
+                ProfileError(self.member, jnp.maximum(-convex, 0.0), "concave"))
+
+    def probes(self):
+        # the loss is not convex in (tip, crowning): from a calibration that took up part of a tip error as a softer
+        # mesh, LM from the linearised estimate found a concave 7 µm instead of the gear's 10 µm tip error
+        tip = np.array([-1.5, -1.0, -0.5, 0.5, 1.0, 1.5])
+        convex = np.array([-1.0, -0.5, 0.5, 1.0])
+        return np.concatenate([np.stack([tip, 0 * tip], 1), np.stack([0 * convex, convex], 1)])
 
     def physical(self, u):
         tip, convex = 10 * _UM * float(u[0]), 10 * _UM * float(u[1])
