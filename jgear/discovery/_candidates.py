@@ -76,9 +76,11 @@ class AbstractCandidate(eqx.Module):
         engagement angle θ for concrete u, so that the solver's steps land on the moved jumps (default None)."""
         return None
 
+    probe_starts: ClassVar[int] = 2  # how many of the best probes start fits
+
     def probes(self) -> np.ndarray | None:
         """A coarse grid of u where the loss is evaluated (forward solves only) before fitting, for a loss that is not
-        convex: the best probes join the starts (default none)."""
+        convex: the best ``probe_starts`` probes join the starts (default none)."""
         return None
 
     @property
@@ -222,6 +224,8 @@ class ProfileErrorCandidate(AbstractCandidate):
         return (ProfileError(self.member, jnp.maximum(tip, 0.0), "tip"), ProfileError(other, jnp.maximum(-tip, 0.0), "tip"),
                 ProfileError(self.member, jnp.maximum(convex, 0.0), "convex"),
                 ProfileError(self.member, jnp.maximum(-convex, 0.0), "concave"))
+
+    probe_starts: ClassVar[int] = 1  # the linearised start and the best probe (each fit is 15-45 s)
 
     def probes(self):
         # the loss is not convex in (tip, crowning): from a calibration that took up part of a tip error as a softer

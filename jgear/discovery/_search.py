@@ -418,7 +418,7 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         probes = cand.probes()
         if probes is not None:  # a non-convex loss: the best points of a coarse grid start fits too
             chi = [prob.scores(cand, q, nu, tooth)[0] for q in probes]
-            starts += [probes[i] for i in np.argsort(chi)[: 2 if starts else 2]]
+            starts += [probes[i] for i in np.argsort(chi)[: cand.probe_starts]]
         for u0 in starts:
             u, nu_c, loss, iters = prob.fit(cand, u0, nu, tooth, steps, method)
             if best is None or loss < best[2]:
