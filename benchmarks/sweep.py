@@ -101,6 +101,7 @@ def main(argv=None):
     s = run_sweep(spec, work / "local.zarr", progress=False)
     wall = time.perf_counter() - t0
     rows.append(("local (1 process, XLA on all cores)", s, wall))
+    print(f"local: {wall:.1f} s, split {s['time']}", flush=True)  # the table follows once every path has run
 
     with LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
