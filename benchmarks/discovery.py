@@ -1,4 +1,4 @@
-"""Hidden-effect benchmark of ``jgear diagnose`` (issue #7).
+"""Hidden-effect benchmark of ``jgear diagnose``.
 
 Draws records from the independent truth of ``tests/discovery_truth.py`` (its own stiffness discretisation, RK4
 integrator, anti-alias chain, perturbed nuisances, 20–35 dB noise), one hidden cause each, runs the diagnosis without
@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import discovery_truth as truth_model  # noqa: E402
+import discovery_truth as truth_model
 
 MAIN_PARAMETER = {"tooth_crack": "depth", "tooth_pitting": "size", "gear_eccentricity": "amplitude",
                   "profile_error": "amplitude", "support_stiffness": "scale", "backlash": "clearance"}
@@ -28,10 +28,9 @@ MAIN_PARAMETER = {"tooth_crack": "depth", "tooth_pitting": "size", "gear_eccentr
 def run_case(cause: str, seed: int, duration: float, directory: Path, verbose: bool = False) -> dict:
     import jax
 
-    from jgear.cli import build_mesh, build_model
+    from jgear.case import build_mesh, build_model, load_case
     from jgear.discovery import diagnose
     from jgear.discovery._record import read_record
-    from jgear.io import load_case
 
     t0 = time.perf_counter()
     path, truth = truth_model.write_hidden_case(directory, cause, seed, duration=duration)
@@ -71,8 +70,10 @@ def main(argv=None) -> int:
                 rows.append(r)
                 rep, tr, t = r["report"], r["truth"], r["report"]["timing"]
                 print(f"{cause:18s} seed {seed}: truth {tr['member'] or '-'}/{tr['tooth']} {tr['parameters']} -> "
-                      f"{rep['cause']} {rep['member'] or '-'}/{rep['tooth']} {rep['parameters']} gain {rep['gain']:.3f} "
-                      f"err {r['error'] if r['error'] is None else round(r['error'], 3)} | cal {t['calibration']:.0f} s "
+                      f"{rep['cause']} {rep['member'] or '-'}/{rep['tooth']} {rep['parameters']} "
+                      f"gain {rep['gain']:.3f} "
+                      f"err {r['error'] if r['error'] is None else round(r['error'], 3)} "
+                      f"| cal {t['calibration']:.0f} s "
                       f"rank {t['ranking']:.0f} s fit {t['fitting']:.0f} s total {t['total']:.0f} s", flush=True)
     n = len(rows)
     correct = sum(r["correct"] for r in rows)

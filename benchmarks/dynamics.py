@@ -25,7 +25,9 @@ import sys
 import time
 
 if "--host-devices" in sys.argv:  # must be set before jax is imported
-    os.environ["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={int(sys.argv[sys.argv.index('--host-devices') + 1])}"
+    os.environ["XLA_FLAGS"] = (
+        f"--xla_force_host_platform_device_count={int(sys.argv[sys.argv.index('--host-devices') + 1])}"
+    )
 
 import diffrax
 import equinox as eqx
@@ -39,7 +41,7 @@ from jgear import GearPair
 from jgear.dynamics import BendingTorsionPair, MeshInterface, simulate
 from jgear.dynamics._mesh_interface import prepare
 from jgear.faults import RootCrack
-from jgear.stiffness import MeshStiffness, tabulate
+from jgear.stiffness import AbstractMeshStiffness, MeshStiffness, tabulate
 
 FS = 51200.0
 ACC = ("pinion_y_acceleration",)
@@ -51,7 +53,7 @@ def model_for(pair, depth):
                               1e8, 1e3, 20.0 / float(pair.base_radius[0]), 1500 * 2 * math.pi / 60, 0.05, 0.0, 23)
 
 
-class FourierStiffness(eqx.Module):
+class FourierStiffness(AbstractMeshStiffness):
     """A smooth stand-in for the jumping table: its Fourier series over a pinion revolution up to H mesh harmonics."""
 
     coeffs: jax.Array  # complex, harmonics 0 .. H z1
@@ -90,7 +92,8 @@ def numpy_rhs(model):
         s = (x - nodes[i]) / h
         f0, f1 = rows[member][row, i], rows[member][row, i + 1]
         d0, d1 = slopes[member][row, i] * h, slopes[member][row, i + 1] * h
-        return (2 * s**3 - 3 * s**2 + 1) * f0 + (s**3 - 2 * s**2 + s) * d0 + (-2 * s**3 + 3 * s**2) * f1 + (s**3 - s**2) * d1
+        return ((2 * s**3 - 3 * s**2 + 1) * f0 + (s**3 - 2 * s**2 + s) * d0 + (-2 * s**3 + 3 * s**2) * f1
+                + (s**3 - s**2) * d1)
 
     def stiffness(theta):
         newest = math.floor((theta - win[0]) / pitch)
@@ -146,7 +149,8 @@ def main(quick: bool):
     jumps = model.jump_times(t1)
     big = 4_000_000 * (1 + int(duration))
     tight = diffrax.PIDController(rtol=1e-12, atol=1e-13, dtmin=1e-13)  # dtmin: a sliver step at a jump is accepted
-    ref = eqx.filter_jit(lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(model)
+    ref = eqx.filter_jit(
+        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(model)
     a_ref = np.asarray(ref.channels["pinion_y_acceleration"])
 
     rhs = numpy_rhs(model)
@@ -163,7 +167,8 @@ def main(quick: bool):
         rows.append((name, t, rms_error(r.channels["pinion_y_acceleration"], a_ref), int(r.steps)))
         return t, r
 
-    t_pid, _ = add("jgear adaptive Dopri8 rtol 1e-8, one case", eqx.filter_jit(lambda m: simulate(m, duration, FS, channels=ACC)), model)
+    t_pid, _ = add("jgear adaptive Dopri8 rtol 1e-8, one case",
+                   eqx.filter_jit(lambda m: simulate(m, duration, FS, channels=ACC)), model)
     add("jgear adaptive Dopri8 rtol 1e-8 + jump_ts, one case",
         eqx.filter_jit(lambda m: simulate(m, duration, FS, jump_ts=jumps, channels=ACC)), model)
     for h in (10, 40):
@@ -184,14 +189,19 @@ def main(quick: bool):
     adaptive_batch = jax.jit(jax.vmap(lambda d: simulate(with_depth(d), duration, FS, throw=False, channels=ACC)))
     n_ab = min(n_batch, 16)  # the vmapped adaptive solve costs about the same per case at any batch size
     t_ab, r_ab = timed(adaptive_batch, depths[:n_ab])
-    grid_case = lambda d: simulate(with_depth(d), duration, FS, throw=False, steps_per_sample=2, jump_ts=jumps, channels=ACC)  # noqa: E731
+    grid_case = lambda d: simulate(with_depth(d), duration, FS, throw=False, steps_per_sample=2,
+                                   jump_ts=jumps, channels=ACC)
     grid_batch = jax.jit(lambda ds: jax.lax.map(grid_case, ds, batch_size=min(64, n_batch)))
     t_gb, r_gb = timed(grid_batch, depths)
     # accuracy of the batch: the case nearest 1.5 mm against its own tight reference
     i = int(np.argmin(np.abs(np.asarray(depths) - 1.5e-3)))
-    ref_i = eqx.filter_jit(lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(with_depth(depths[i]))
+    ref_i = eqx.filter_jit(
+        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(
+        with_depth(depths[i]))
     i_ab = int(np.argmin(np.abs(np.asarray(depths[:n_ab]) - 1.5e-3)))
-    ref_ab = eqx.filter_jit(lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(with_depth(depths[i_ab]))
+    ref_ab = eqx.filter_jit(
+        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(
+        with_depth(depths[i_ab]))
     err_ab = rms_error(r_ab.channels["pinion_y_acceleration"][i_ab], ref_ab.channels["pinion_y_acceleration"])
     err_gb = rms_error(r_gb.channels["pinion_y_acceleration"][i], ref_i.channels["pinion_y_acceleration"])
     rows.append((f"jgear adaptive Dopri8 rtol 1e-8, vmapped batch of {n_ab} (per case)", t_ab / n_ab, err_ab,
@@ -228,12 +238,14 @@ def main(quick: bool):
     for name, t, e, nn in rows:
         print(f"{name:74s} {t:9.4f} {e:13.2e} {nn:11d}")
     print(f"throughput per case vs scipy: grid batch {t_scipy / (t_gb / n_batch):.0f}x, grid one case "
-          f"{t_scipy / t_one:.0f}x, adaptive batch {t_scipy / (t_ab / n_ab):.0f}x, adaptive one case {t_scipy / t_pid:.0f}x")
+          f"{t_scipy / t_one:.0f}x, adaptive batch {t_scipy / (t_ab / n_ab):.0f}x, "
+          f"adaptive one case {t_scipy / t_pid:.0f}x")
     if t_sh is not None:
         print(f"grid batch on {n_dev} host devices: {t_scipy / (t_sh / n_batch):.0f}x one scipy process, "
               f"{t_scipy / n_dev / (t_sh / n_batch):.0f}x scipy on {n_dev} processes (one per core)")
     print(f"one gradient = {t_rev / t_one:.1f} (reverse) / {t_fwd / t_one:.1f} (forward) forward solves on the grid")
-    print(f"arithmetic floor: {flops:.0f} flops per vector-field evaluation x {evals} evaluations = {flops * evals / 1e9:.3f} "
+    print(f"arithmetic floor: {flops:.0f} flops per vector-field evaluation x {evals} evaluations = "
+          f"{flops * evals / 1e9:.3f} "
           f"GFLOP per case; the grid batch runs at {flops * evals / (t_gb / n_batch) / 1e9:.2f} GFLOP/s "
           f"(the floor at a nominal 10 GFLOP/s per core x 2: {flops * evals / 20e9 * 1e3:.2f} ms per case)")
 

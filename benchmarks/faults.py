@@ -22,10 +22,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 
-import jgear  # noqa: E402
-from jgear import GearPair  # noqa: E402
-from jgear.faults import RootCrack  # noqa: E402
-from jgear.stiffness import MeshStiffness, severity_sweep  # noqa: E402
+import jgear
+from jgear import GearPair
+from jgear.faults import RootCrack
+from jgear.stiffness import MeshStiffness, severity_sweep
 
 
 def best_of(fn, repeat=5):
@@ -43,7 +43,7 @@ def main(quick: bool = False):
     pair = GearPair((23, 84), 2e-3, math.radians(20), 0.02, bore_radius=(0.008, 0.030))
     mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1e-3),))
     depths = jnp.linspace(0.0, 3e-3, 1000)
-    where = lambda m: m.faults[0].depth  # noqa: E731
+    where = lambda m: m.faults[0].depth
     rows = []
 
     severity_sweep(mesh, where, depths)[1].block_until_ready()
@@ -62,14 +62,16 @@ def main(quick: bool = False):
     # scipy reference: the cracked pinion tooth at the local angles of one engagement (one case)
     geom = mesh.member_geometry(0)
     start, end = (float(v) for v in pair.contact_window)
-    local = np.arange(math.ceil(start / (2 * math.pi / 1472)), math.floor(end / (2 * math.pi / 1472)) + 1) * (2 * math.pi / 1472)
+    local = (np.arange(math.ceil(start / (2 * math.pi / 1472)), math.floor(end / (2 * math.pi / 1472)) + 1)
+             * (2 * math.pi / 1472))
     sub = local if not quick else local[::8]
     a1 = np.asarray(pair.contact_angle(sub))[:, 0]
     args = [float(v) for v in (pair.base_radius[0], pair.root_radius[0], pair.half_tooth_angle_base[0])]
     hc = float(mesh.faults[0].reference_thickness(geom))
     crack = dict(depth=1.5e-3, angle=math.radians(45), reference_thickness=hc)
     t = time.perf_counter()
-    ref = np.array([sum(tooth_compliance_ref(*args, a, float(pair.young), float(pair.poisson), 0.02, crack=crack)) for a in a1])
+    ref = np.array([sum(tooth_compliance_ref(*args, a, float(pair.young), float(pair.poisson), 0.02, crack=crack))
+                    for a in a1])
     t_ref = (time.perf_counter() - t) * local.size / sub.size * 1000
     comp = mesh.components(sub)
     one = eqx.tree_at(where, mesh, jnp.asarray(1.5e-3))
@@ -80,13 +82,15 @@ def main(quick: bool = False):
     rows.append((f"scipy quad, cracked tooth only ({local.size} pos./case) x 1000", t_ref, t_ref,
                  f"jgear vs quad max rel {err:.1e}"))
 
-    print(f"\njgear {jgear.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}; pair 23/84 m 2 mm b 20 mm; "
+    print(f"\njgear {jgear.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}; "
+          f"pair 23/84 m 2 mm b 20 mm; "
           f"1000 crack depths 0-3 mm at 45 deg, pinion tooth 3, 1472 positions per case")
     print(f"{'case':60s} {'best s':>10s} {'median s':>10s}  note")
     for name, b, m, note in rows:
         print(f"{name:60s} {b:10.4f} {m:10.4f}  {note}")
     k = np.asarray(severity_sweep(mesh, where, depths)[1])
-    print(f"speed-up of the sweep over the loop: {rows[1][1] / rows[0][1]:.0f}x; over scipy: {rows[2][1] / rows[0][1]:.0f}x")
+    print(f"speed-up of the sweep over the loop: {rows[1][1] / rows[0][1]:.0f}x; "
+          f"over scipy: {rows[2][1] / rows[0][1]:.0f}x")
     print(f"min stiffness at 0 / 1.5 / 3 mm: {k[0].min():.4e} / {k[500].min():.4e} / {k[-1].min():.4e} N/m")
 
 

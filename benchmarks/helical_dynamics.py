@@ -1,4 +1,4 @@
-"""Benchmark: 1 s of seed 001's 13-DOF helical system (34/52, β 15°, 100 N m, 6000 rpm, 8 slices, healthy, with
+"""Benchmark: 1 s of the 13-DOF helical example system (34/52, β 15°, 100 N m, 6000 rpm, 8 slices, healthy, with
 Xu–Kahraman friction) sampled at 51.2 kHz, jgear against scipy ``solve_ivp`` on the same vector field.
 
 Side by side, each with the max |difference| of the dynamic mesh force and of the housing y acceleration against a
@@ -33,7 +33,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import jgear  # noqa: F401  (float64)
-from jgear.dynamics import aligned_grid, seed001_system, simulate
+from jgear.dynamics import aligned_grid, helical_example_system, simulate
 from jgear.dynamics._mesh_interface import prepare
 
 FS = 51200.0
@@ -56,7 +56,7 @@ def main():
     ap.add_argument("--skip-scipy", action="store_true")
     ap.add_argument("--scipy-duration", type=float, default=None, help="integrate scipy over the first D s only")
     a = ap.parse_args()
-    model = prepare(seed001_system(n_slices=8))
+    model = prepare(helical_example_system(n_slices=8))
     n = int(round(a.duration * FS))
     ts = np.arange(n) / FS
     jumps = model.jump_times(n / FS)
@@ -88,8 +88,8 @@ def main():
     if not a.skip_scipy:
         f = jax.jit(lambda t, y: model(t, y))
         jac = jax.jit(jax.jacfwd(lambda t, y: model(t, y), argnums=1))
-        rhs = lambda t, y: np.asarray(f(t, y))  # noqa: E731
-        jf = lambda t, y: np.asarray(jac(t, y))  # noqa: E731
+        rhs = lambda t, y: np.asarray(f(t, y))
+        jf = lambda t, y: np.asarray(jac(t, y))
         y0 = np.asarray(model.initial_state())
         rhs(0.0, y0), jf(0.0, y0)  # compile
         chans = jax.jit(lambda t, y: model.channels(t, y))

@@ -1,4 +1,5 @@
-"""Benchmark: full-revolution helical mesh stiffness with 50 slices (seed 001's 34/52 pair, β = 15°).
+"""Benchmark: full-revolution helical mesh stiffness with 50 slices (β = 15°, the 34/52 pair of
+the pitted-helical-gear paper).
 
 Compares, side by side in one run:
   * jgear (JAX, fixed Gauss–Legendre, jit-compiled; compilation excluded, results blocked on), at the reference's
@@ -25,10 +26,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 
-import jgear  # noqa: E402,F401
-from jgear import GearPair  # noqa: E402
-from jgear.stiffness import MeshStiffness, hertz_compliance  # noqa: E402
-from jgear.stiffness._foundation import SainsotFoundation  # noqa: E402
+import jgear  # noqa: F401
+from jgear import GearPair
+from jgear.stiffness import MeshStiffness, hertz_compliance
+from jgear.tooth._foundation import SainsotFoundation
 
 SLICES = 50
 
@@ -84,8 +85,9 @@ def main(quick: bool = False):
         t = time.perf_counter()
         theta, k, _ = jax.block_until_ready(curve(mesh))
         compile_s = time.perf_counter() - t
-        t_best, t_med = best_of(lambda: curve(mesh)[1])
-        rows.append((f"jgear, {34 * per_pitch} positions × {SLICES} slices", t_best, t_med, f"compile {compile_s:.1f} s"))
+        t_best, t_med = best_of(lambda curve=curve: curve(mesh)[1])
+        rows.append((f"jgear, {34 * per_pitch} positions × {SLICES} slices", t_best, t_med,
+                     f"compile {compile_s:.1f} s"))
         if per_pitch == ref_per_pitch:
             theta_ref, k_jg = np.asarray(theta), np.asarray(k)
 

@@ -24,10 +24,10 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 sys.path.insert(0, os.path.dirname(__file__))
 
-import jgear  # noqa: E402
-from jgear import GearPair  # noqa: E402
-from jgear.stiffness import MeshStiffness, hertz_compliance  # noqa: E402
-from jgear.stiffness._foundation import SainsotFoundation  # noqa: E402
+import jgear
+from jgear import GearPair
+from jgear.stiffness import MeshStiffness, hertz_compliance
+from jgear.tooth._foundation import SainsotFoundation
 
 
 def best_of(fn, repeat=20):
@@ -61,7 +61,8 @@ def scipy_curve(pair: GearPair, theta: np.ndarray) -> np.ndarray:
             c = ch
             for m in (0, 1):
                 c += sum(tooth_parts(a1[m], a2[m], rb[m], rf[m], E, nu, L))
-                c += float(found.compliance(a1[m], a2[m], rb[m], rf[m], pair.root_fillet_angle[m], pair.bore_radius[m], E, L))
+                c += float(found.compliance(a1[m], a2[m], rb[m], rf[m], pair.root_fillet_angle[m], pair.bore_radius[m],
+                                            E, L))
             out[i] += 1.0 / c
     return out
 
@@ -87,7 +88,7 @@ def main(quick: bool = False):
         ("vmap, batches of 8", jax.jit(lambda b: jax.lax.map(one, b, batch_size=8))),
     ]:
         sweep(widths).block_until_ready()
-        s_best, s_med = best_of(lambda: sweep(widths), repeat=3)
+        s_best, s_med = best_of(lambda sweep=sweep: sweep(widths), repeat=3)
         rows.append((f"jgear, 1000 face widths x 1472 pos. ({label})", s_best, s_med, "", f"{s_best:.3f} ms/case"))
 
     th_np = np.asarray(theta)
@@ -113,10 +114,11 @@ def main(quick: bool = False):
         t_ross = (time.perf_counter() - t) * (64 * z1 / n_pos)
         ross_means[(z1, z2)] = float(np.mean(k_ross))
         rows.append(("ROSS GearElementTVMS/Mesh (1472 positions)", t_ross, t_ross,
-                     f"mean {np.mean(k_ross) / float(mesh.mean()) - 1:+.1%}, min {k_ross.min() / float(k.min()) - 1:+.1%}, "
+                     f"mean {np.mean(k_ross) / float(mesh.mean()) - 1:+.1%}, "
+                     f"min {k_ross.min() / float(k.min()) - 1:+.1%}, "
                      f"max {k_ross.max() / float(k.max()) - 1:+.1%}", f"{t_ross / t_best:.0f}x slower"))
-    print(f"\njgear {jgear.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}; pair 23/84 m 2 mm b 20 mm, "
-          f"bore 8/30 mm")
+    print(f"\njgear {jgear.__version__}, jax {jax.__version__}, {jax.devices()[0].platform}; "
+          f"pair 23/84 m 2 mm b 20 mm, bore 8/30 mm")
     print(f"{'case':52s} {'best s':>10s} {'median s':>10s}  {'accuracy vs jgear':40s} note")
     for name, b, m, acc, note in rows:
         print(f"{name:52s} {b:10.5f} {m:10.5f}  {acc:40s} {note}")
@@ -125,7 +127,8 @@ def main(quick: bool = False):
         pair2 = GearPair((30, 60), 3e-3, math.radians(20), 0.02, bore_radius=(0.015, 0.030))
         _, k_r2 = ross_tvms(30, 60, 3e-3, 0.02, bore_radius=(0.015, 0.030), n_positions=128)
         m2 = float(MeshStiffness(pair2).mean())
-        print(f"30/60 m3 b20 (bore 15/30 mm): jgear mean {m2:.4e}, ROSS mean {np.mean(k_r2):.4e} ({np.mean(k_r2) / m2 - 1:+.1%})")
+        print(f"30/60 m3 b20 (bore 15/30 mm): jgear mean {m2:.4e}, ROSS mean {np.mean(k_r2):.4e} "
+              f"({np.mean(k_r2) / m2 - 1:+.1%})")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
-"""Sweep throughput (issue #5): cases per hour for the 6-DOF pair, local vs a Dask cluster, with the time split
+"""Sweep throughput: cases per hour for the 6-DOF pair, local vs a Dask cluster, with the time split
 (prepare: grids and transfers; solve: the compiled batch, compile included in its first call; write: Zarr), and the
 SIGKILL-halfway-then-rerun check on the same sweep (the rerun store equals the uninterrupted one case for case).
 
-    python benchmarks/sweep.py                       # 512 cases of 1 s at 51.2 kHz (the issue's case; ~30 min here)
+    python benchmarks/sweep.py                       # 512 cases of 1 s at 51.2 kHz (the reference case; ~30 min here)
     python benchmarks/sweep.py --cases 64 --duration 0.3 --sample-rate 12800
 
 The cases: a Latin hypercube of a healthy and a cracked pinion (crack depth 0.1–3 mm) over 1500–3000 rpm and

@@ -1,8 +1,8 @@
-"""Model-updating benchmark: the 8-parameter support fit (issue #6) by each optimiser, against scipy.
+"""Model-updating benchmark: the 8-parameter support fit by each optimiser, against scipy.
 
-The problem: seed 000's 2-DOF support (per bearing k_xx = 3e7, k_yy = 2e8 N/m, cross-coupling +20 % / −30 %,
-ζ = 2 % / 5 %, cross damping 10 % / 20 %, m = 5 kg), its 2×2 accelerance at 300 log-spaced frequencies with 2 %
-complex noise, and the residual of :mod:`jgear.updating._error` in the θ parameterisation of
+The problem: the 2-DOF support of the cylindrical-gear fault study (per bearing k_xx = 3e7, k_yy = 2e8 N/m,
+cross-coupling +20 % / −30 %, ζ = 2 % / 5 %, cross damping 10 % / 20 %, m = 5 kg), its 2×2 accelerance at 300 log-spaced
+frequencies with 2 % complex noise, and the residual of :mod:`jgear.updating._error` in the θ parameterisation of
 :class:`~jgear.updating.SupportParameterisation` (log direct terms, scaled signed cross terms). Every optimiser
 starts from the same θ₀ and minimises the same residual:
 
@@ -87,7 +87,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     truth, meas = problem()
-    factor = np.array([1.8, 0, 0, 0.6, 2.0, 0, 0, 0.5]) if args.start == "near" else np.array([10, 0, 0, 0.1, 10, 0, 0, 0.1])
+    factor = (np.array([1.8, 0, 0, 0.6, 2.0, 0, 0, 0.5]) if args.start == "near"
+              else np.array([10, 0, 0, 0.1, 10, 0, 0, 0.1]))
     guess = SupportParams.from_vector(np.asarray(truth.values()) * factor, MASS)
     param = SupportParameterisation.about(guess)
     theta0 = param.theta(guess)
@@ -139,8 +140,8 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|")
     for name, (values, steps, ok, t) in results.items():
         ed, ec, eda, ref = errors(values, truth, reference)
-        print(f"| {name} | {1e3 * t:.1f} | {steps} | {'yes' if ok else 'no'} | {losses[name]:.4e} | {ed:.2e} | {ec:.2e} "
-              f"| {eda:.2e} | {ref:.1e} |")
+        print(f"| {name} | {1e3 * t:.1f} | {steps} | {'yes' if ok else 'no'} | {losses[name]:.4e} | {ed:.2e} "
+              f"| {ec:.2e} | {eda:.2e} | {ref:.1e} |")
 
 
 if __name__ == "__main__":

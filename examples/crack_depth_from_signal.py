@@ -1,4 +1,4 @@
-"""jgear as a differentiable layer (issue #5): recover a crack depth from a "measured" vibration record by gradient
+"""jgear as a differentiable layer: recover a crack depth from a "measured" vibration record by gradient
 descent through the whole chain — mesh stiffness → 6-DOF dynamics (diffrax) → acquisition filter → TSA → sidebands.
 
 The "measured" record is a simulation at the true depth with 30 dB sensor noise. The model is the same chain without
@@ -8,10 +8,10 @@ is "simulated sidebands + N": the sideband powers relative to their mesh harmoni
 power, plus N, with log N fitted alongside the depth. Without N the small sidebands, noise in the measurement and
 near zero in the model, pull the depth up (1.7 mm came out as 2.4 mm).
 
-The depth and log N are fitted by Levenberg–Marquardt (optimistix) with its Jacobian by forward-mode AD through the solver (one
-tangent: about one more solve; diffrax's stage loop needs ``scan_kind="bounded"`` for it). ``check_gradient``
-compares ``jax.grad`` of the squared residual (back-propagation through the same solve) with a central finite
-difference.
+The depth and log N are fitted by Levenberg–Marquardt (optimistix) with its Jacobian by forward-mode AD through the
+solver (one tangent: about one more solve; diffrax's stage loop needs ``scan_kind="bounded"`` for it).
+``check_gradient`` compares ``jax.grad`` of the squared residual (back-propagation through the same solve) with a
+central finite difference.
 
 Run: ``python examples/crack_depth_from_signal.py [--depth 1.7e-3] [--start 0.8e-3]``.
 """
@@ -22,7 +22,6 @@ import argparse
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 SWEEP = """
 [sweep]
@@ -92,7 +91,7 @@ def check_gradient(measured, f, depth: float, h: float = 1e-5):
     r = residual_fn(measured, f)
     c = measured.shape[1] // 2
     log_n = jnp.log10(jnp.min(jnp.delete(measured, c, axis=1)))
-    loss = lambda d_mm: 0.5 * jnp.sum(r(jnp.stack([d_mm, log_n])) ** 2)  # noqa: E731
+    loss = lambda d_mm: 0.5 * jnp.sum(r(jnp.stack([d_mm, log_n])) ** 2)
     rev = float(jax.jit(jax.grad(loss))(depth * 1e3))
     fd = float((jax.jit(loss)((depth + h) * 1e3) - jax.jit(loss)((depth - h) * 1e3)) / (2 * h * 1e3))
     return rev, fd

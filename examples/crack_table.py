@@ -1,4 +1,5 @@
-"""Mesh-stiffness reductions of seed 000's pair (23/84, m 2 mm, b 20 mm) with a 45° root crack on a pinion tooth.
+"""Mesh-stiffness reductions of the cylindrical-gear fault study's pair (23/84, m 2 mm, b 20 mm) with a 45° root crack
+on a pinion tooth.
 
 Prints the Markdown table of docs/faults.md: minimum stiffness over a revolution, the mean over the revolution,
 the mean over the cracked tooth's engagement, and the largest local reduction (where the cracked pair carries the
@@ -33,7 +34,8 @@ def crack_table(depths_mm=DEPTHS_MM) -> str:
     engaged = (loc >= start) & (loc < end)  # pinion tooth 0 in contact
     h = k[0]
     lines = [
-        "| crack depth q₀ | q₀ sin α_c / h_c | min k (N/m) | Δ min | Δ mean, revolution | Δ mean, cracked tooth's engagement | largest local Δ |",
+        "| crack depth q₀ | q₀ sin α_c / h_c | min k (N/m) | Δ min | Δ mean, revolution "
+        "| Δ mean, cracked tooth's engagement | largest local Δ |",
         "|---|---|---|---|---|---|---|",
     ]
     hc = float(mesh.faults[0].reference_thickness(mesh.member_geometry(0)))
@@ -41,7 +43,8 @@ def crack_table(depths_mm=DEPTHS_MM) -> str:
     for i, d in enumerate(depths_mm, start=1):
         ki = k[i]
         lines.append(
-            f"| {d:g} mm | {d * 1e-3 * math.sin(math.pi / 4) / hc:.2f} | {ki.min():.4e} | {ki.min() / h.min() - 1:+.1%} "
+            f"| {d:g} mm | {d * 1e-3 * math.sin(math.pi / 4) / hc:.2f} | {ki.min():.4e} "
+            f"| {ki.min() / h.min() - 1:+.1%} "
             f"| {means[i] / means[0] - 1:+.2%} | {ki[engaged].mean() / h[engaged].mean() - 1:+.1%} "
             f"| {np.min(ki / h) - 1:+.1%} |"
         )

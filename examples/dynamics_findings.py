@@ -1,12 +1,16 @@
-"""The seeds' qualitative dynamic findings, simulated and shown (issue #4).
+"""The qualitative dynamic findings of the papers behind the models (docs/references.md), simulated and shown.
 
-1. Seed 000: a root crack gives periodic impulses once per pinion revolution and sidebands n·f_m ± k·f_pinion.
-2. Seed 001: pitting modulates the mesh more mildly than a crack (smaller sidebands).
-3. Seeds 002/003: a profile error raises the mesh harmonics (on every tooth) and adds sidebands (on one tooth).
-4. Seeds 002/003: a two-stage train vibrates more at its output than one stage with the same error.
-5. Seed 004: the boiler-feed-pump drive: combination frequencies with the parametric terms on, none with them off.
+1. *Cylindrical Gears with Faults*: a root crack gives periodic impulses once per pinion revolution and sidebands
+   n·f_m ± k·f_pinion.
+2. *Pitted Helical Gears*: pitting modulates the mesh more mildly than a crack (smaller sidebands).
+3. The profile-error papers: a profile error raises the mesh harmonics (on every tooth) and adds sidebands (on one
+   tooth).
+4. The profile-error papers: a two-stage train vibrates more at its output than one stage with the same error.
+5. Lees, Friswell & Litak 2011: the boiler-feed-pump drive: combination frequencies with the parametric terms on,
+   none with them off.
 
-Each prints the measure it rests on and writes a figure. Run:  python examples/dynamics_findings.py [--quick] [--out DIR]
+Each prints the measure it rests on and writes a figure. Run:
+python examples/dynamics_findings.py [--quick] [--out DIR]
 """
 
 from __future__ import annotations
@@ -20,7 +24,14 @@ import jax
 import numpy as np
 
 import jgear
-from jgear.dynamics import BendingTorsionPair, MeshInterface, boiler_feed_pump, simulate, two_inertia_pair, two_stage_train
+from jgear.dynamics import (
+    BendingTorsionPair,
+    MeshInterface,
+    boiler_feed_pump,
+    simulate,
+    two_inertia_pair,
+    two_stage_train,
+)
 from jgear.faults import FourierGearError, ProfileError, RectangularPit, RootCrack
 from jgear.stiffness import MeshStiffness, tabulate
 
@@ -49,7 +60,7 @@ def spectrum(x, fs=FS):
 def levels(dte, fs=FS, harmonics=3, orders=2):
     """(largest mesh harmonic n·f_m, largest sideband n·f_m ± k·f_p, k ≤ orders) of a record of whole revolutions."""
     f, x = spectrum(dte, fs)
-    at = lambda fr: x[np.argmin(np.abs(f - fr))]  # noqa: E731
+    at = lambda fr: x[np.argmin(np.abs(f - fr))]
     fm = 23 * F_P
     mesh = max(at(n * fm) for n in range(1, harmonics + 1))
     side = max(at(n * fm + s * k * F_P) for n in range(1, harmonics + 1) for k in range(1, orders + 1) for s in (-1, 1))
@@ -110,7 +121,7 @@ def two_stage_finding(revolutions=2):
     return out, ratio
 
 
-def seed004_finding(rtol_steps=400_000):
+def boiler_feed_pump_finding(rtol_steps=400_000):
     fs, hunt = 45 * 128.0, 113 / 45.0  # the response repeats every 113 turns of gear 2: every line on a bin
     run = eqx.filter_jit(lambda m: simulate(m, hunt, fs, transient=1.0, max_steps=rtol_steps))
     out = {}
@@ -129,7 +140,8 @@ def main(quick: bool, out: Path):
 
     records = fault_cases(revolutions=2 if quick else 4)
     rows, checks = fault_findings(records)
-    print(f"\n{'6-DOF 23/84, 1500 rpm, 20 N m':30s} {'mesh harmonic (µm)':>19s} {'sideband (µm)':>14s} {'kurtosis':>9s}")
+    print(f"\n{'6-DOF 23/84, 1500 rpm, 20 N m':30s} {'mesh harmonic (µm)':>19s} {'sideband (µm)':>14s} "
+          f"{'kurtosis':>9s}")
     for name, (m, s, k) in rows.items():
         print(f"{name:30s} {m * 1e6:19.4f} {s * 1e6:14.5f} {k:9.2f}")
     fig, axes = plt.subplots(2, 1, figsize=(11, 7))
@@ -138,7 +150,8 @@ def main(quick: bool, out: Path):
         axes[0].plot(t * 1e3, x * 1e6, lw=0.7, label=name)
         f, s = spectrum(x)
         axes[1].semilogy(f, np.maximum(s, 1e-14) * 1e6, lw=0.7, label=name)
-    axes[0].set(xlabel="time (ms)", ylabel="DTE (µm)", title="Faults in the 6-DOF response (impulse once per revolution)")
+    axes[0].set(xlabel="time (ms)", ylabel="DTE (µm)",
+                title="Faults in the 6-DOF response (impulse once per revolution)")
     axes[1].set(xlim=(0, 3.5 * 23 * F_P), ylim=(1e-5, None), xlabel="frequency (Hz)", ylabel="amplitude (µm)",
                 title="Spectra: mesh harmonics and sidebands at ± f_pinion")
     axes[0].legend(fontsize=7, loc="upper right")
@@ -159,24 +172,25 @@ def main(quick: bool, out: Path):
     plt.close(fig)
 
     if not quick:
-        twist, fs = seed004_finding()
+        twist, fs = boiler_feed_pump_finding()
         f2, f3 = 45.0, 45.0 * 57 / 113
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.5))
         a1.plot(twist[True][0] * 1e5, twist[True][1], lw=0.3)
-        a1.set(xlabel="q₂ − q₁ (1e-5 rad)", ylabel="d(q₂ − q₁)/dt (rad/s)", title="Seed 004 Fig. 3: phase portrait")
+        a1.set(xlabel="q₂ − q₁ (1e-5 rad)", ylabel="d(q₂ − q₁)/dt (rad/s)", title="Lees et al. Fig. 3: phase portrait")
         for parametric, style in ((True, "-"), (False, "--")):
             f, s = spectrum(twist[parametric][0], fs)
             a2.semilogy(f, np.maximum(s, 1e-14), style, lw=0.7, label=f"parametric {'on' if parametric else 'off'}")
         a2.set(xlim=(0, 300), ylim=(1e-13, None), xlabel="frequency (Hz)", ylabel="amplitude (rad)",
-               title="Seed 004 Figs. 5/6: low-frequency twist spectrum")
+               title="Lees et al. Figs. 5/6: low-frequency twist spectrum")
         a2.legend()
         fig.tight_layout()
         fig.savefig(out / "boiler_feed_pump.png", dpi=110)
         plt.close(fig)
-        line = lambda p, fr: spectrum(twist[p][0], fs)[1][int(round(fr * 113 / 45))]  # noqa: E731
+        line = lambda p, fr: spectrum(twist[p][0], fs)[1][int(round(fr * 113 / 45))]
         on, off = line(True, f2 + f3), line(False, f2 + f3)
-        print(f"\nseed 004: line at f2 + f3 = {f2 + f3:.2f} Hz: {on:.3e} rad with the parametric terms, {off:.3e} without")
-        checks["seed 004: combination frequency with parametric terms only"] = on > 1e4 * off
+        print(f"\nboiler-feed pump: line at f2 + f3 = {f2 + f3:.2f} Hz: {on:.3e} rad with the parametric terms, "
+              f"{off:.3e} without")
+        checks["boiler-feed pump: combination frequency with parametric terms only"] = on > 1e4 * off
 
     print()
     for name, ok in checks.items():
@@ -187,7 +201,7 @@ def main(quick: bool, out: Path):
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="shorter records, no seed 004 run")
+    ap.add_argument("--quick", action="store_true", help="shorter records, no boiler-feed-pump run")
     ap.add_argument("--out", default="dynamics_findings", type=Path)
     args = ap.parse_args()
     main(args.quick, args.out)

@@ -1,8 +1,9 @@
-"""The fault database as a learning dataset (issue #5): name the fault kind and regress its severity on severities
+"""The fault database as a learning dataset: name the fault kind and regress its severity on severities
 the networks never saw.
 
-1. ``jgear sweep`` builds a database: healthy, a pinion root crack, a pinion pit and a tip profile error on one pinion tooth, each a
-   Latin hypercube over severity × speed (2400–3000 rpm) × torque (10–30 N m), 30 dB sensor noise, 0.3 s records.
+1. ``jgear sweep`` builds a database: healthy, a pinion root crack, a pinion pit and a tip profile error on one pinion
+   tooth, each a Latin hypercube over severity × speed (2400–3000 rpm) × torque (10–30 N m), 30 dB sensor noise,
+   0.3 s records.
 2. Features per case: the logarithms of the 13 condition indicators of both shafts' TSA, the sideband table
    normalised by its mesh harmonic, and the operating point (speed, torque; a user knows them).
 3. Split by severity, not at random: for each faulty kind the cases whose normalised severity falls in the bands
@@ -46,7 +47,8 @@ levels = [0.5e-3, 3.0e-3]
 
 [[kind]]
 name = "pitting"
-fault = {{kind = "pitting", member = "pinion", tooth = 0, shape = "rectangular", position = 0.0028, length = 0.002, width = 0.004, depth = 0.0003}}
+fault = {{kind = "pitting", member = "pinion", tooth = 0, shape = "rectangular", position = 0.0028, length = 0.002, \
+width = 0.004, depth = 0.0003}}
 severity = "width"
 levels = [0.004, 0.016]
 

@@ -25,7 +25,8 @@ widths = jnp.linspace(0.01, 0.04, 31)
 scales = jnp.linspace(0.6, 1.4, 5)
 grid = jax.vmap(lambda s: jax.vmap(lambda w: mean_for(w, s))(widths))(scales)
 sens = jax.grad(mean_for, argnums=(0, 1))(0.02, 1.0)
-print(f"mean stiffness at b = 20 mm: {float(mean_for(0.02, 1.0)):.4e} N/m; ISO c_ga*b = {float(iso6336_stiffness(pair).mesh_stiffness):.4e}")
+print(f"mean stiffness at b = 20 mm: {float(mean_for(0.02, 1.0)):.4e} N/m; "
+      f"ISO c_ga*b = {float(iso6336_stiffness(pair).mesh_stiffness):.4e}")
 print(f"d k_mean / d b = {float(sens[0]):.4e} N/m per m; d k_mean / d (bore scale) = {float(sens[1]):.4e} N/m")
 
 if __name__ == "__main__":

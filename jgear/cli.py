@@ -8,56 +8,34 @@ from pathlib import Path
 
 import numpy as np
 
+from ._members import MEMBERS
 from .errors import JGearError
 
-
-HELICAL_SLICES = 20  # default transverse slices of a helical face (docs/helical.md: the curve converges to first order)
-
-
-def build_mesh(case, n_slices: int | None = None):
-    """The case's :class:`~jgear.stiffness.MeshStiffness` with its faults; the load F = T₁/r_b1 when needed.
-    ``n_slices``: transverse slices across the face; default ``[pair] slices`` of the case, else 1 for a spur pair
-    and ``HELICAL_SLICES`` for a helical one (a spur pair is the one-slice case of the same code)."""
-    from .errors import CaseError
-
-    if n_slices is None:
-        n_slices = case.pair_table.get("slices")
-        if n_slices is None:
-            n_slices = 1 if float(case.pair.helix_angle) == 0.0 else HELICAL_SLICES
-        if isinstance(n_slices, bool) or not isinstance(n_slices, int) or n_slices < 1:
-            raise CaseError(f"pair.slices: must be an integer >= 1, got {n_slices!r}")
-    from .faults import AbstractProfileDeviation, AbstractToothFault
-    from .io import faults_from_case
-    from .stiffness import MeshStiffness
-
-    faults = faults_from_case(case.faults, case.pair)
-    stiff = [f for f in faults if isinstance(f, (AbstractToothFault, AbstractProfileDeviation))]
-    load = None
-    if any(isinstance(f, AbstractProfileDeviation) for f in stiff):
-        torque = case.operating.get("pinion_torque")
-        if torque is None:
-            raise CaseError("operating.pinion_torque: missing key (profile errors need the load)")
-        if isinstance(torque, bool) or not isinstance(torque, (int, float)) or torque <= 0:
-            raise CaseError(f"operating.pinion_torque: must be a number > 0, got {torque!r}")
-        load = float(torque) / float(case.pair.base_radius[0])
-    return MeshStiffness(case.pair, faults=stiff, load=load, n_slices=n_slices), faults
+MAX_PER_PITCH = 4096  # stiffness positions per mesh period (a revolution of z1 * 4096 points at most)
 
 
-def _turn(case, faults) -> int:
-    """The first pinion revolution in which a faulty gear tooth meshes (gear tooth k meets at pinion angle 2πk/z₁)."""
-    gear_teeth = [f.tooth for f in faults if f.member == "gear" and getattr(f, "tooth", None) is not None]
-    return min(gear_teeth) // case.pair.teeth[0] if gear_teeth else 0
+def _outputs(args, **options):
+    """The command's outputs {option: path} (those given), checked before any work: see :class:`jgear.io.Outputs`."""
+    from .io import Outputs
+
+    inputs = {name: getattr(args, key) for name, key in (("the case file", "case"), ("the sweep file", "sweep"),
+                                                          ("the FRF file", "frf")) if getattr(args, key, None)}
+    return Outputs({o: p for o, p in options.items() if p is not None}, inputs)
 
 
 def cmd_stiffness(args) -> int:
     import jax
 
-    from .io import load_case, write_csv
+    from .case import build_mesh, first_faulty_turn, load_case
+    from .io import write_csv
     from .plotting import plot_mesh_stiffness
 
+    if not 2 <= args.per_pitch <= MAX_PER_PITCH:
+        raise JGearError(f"--per-pitch: must be an integer in [2, {MAX_PER_PITCH}], got {args.per_pitch}")
+    outputs = _outputs(args, **{"--out": args.out, "--plot": args.plot})
     case = load_case(args.case)
     mesh, faults = build_mesh(case)
-    turn = _turn(case, faults)
+    turn = first_faulty_turn(case, faults)
 
     def run(m):
         theta, k, pairs = m.revolution(args.per_pitch, turn)
@@ -71,172 +49,136 @@ def cmd_stiffness(args) -> int:
         columns["static_transmission_error"] = np.asarray(te)
     if not all(np.all(np.isfinite(v)) for v in columns.values()):
         raise JGearError(f"{args.case}: the stiffness computation gave non-finite values; nothing written")
-    write_csv(args.out, columns, {"pairs_in_contact": "%d"})
-    if args.plot:
-        plot_mesh_stiffness(theta, k, pairs, args.plot, title=Path(args.case).name, mean=mean)
+    with outputs:
+        write_csv(outputs.path("--out"), columns, {"pairs_in_contact": "%d"})
+        if args.plot:
+            plot_mesh_stiffness(theta, k, pairs, outputs.path("--plot"), title=Path(args.case).name, mean=mean)
     kinds = ", ".join(type(f).__name__ for f in faults) or "healthy"
     print(f"wrote {args.out}: {k.size} positions ({kinds}), mean {mean:.4e} N/m, min {k.min():.4e}, max {k.max():.4e}")
     if len(faults) > len(mesh.faults):
-        print("note: gear errors (eccentricity, spacing, mesh harmonic) excite the transmission error, not the stiffness")
+        print("note: gear errors (eccentricity, spacing, mesh harmonic) excite the transmission error, "
+              "not the stiffness")
     return 0
 
 
-def support_matrices(table, key: str) -> np.ndarray:
-    """``support.stiffness`` / ``support.damping`` of a case as (member, 2, 2) arrays: a number (both members, both
-    axes), [pinion, gear], a 2×2 matrix [[xx, xy], [yx, yy]] (both members) or [[2×2 pinion], [2×2 gear]].
-    The direct (diagonal) terms must be > 0, the cross-coupled ones may have any sign."""
-    from .errors import CaseError
-
-    where = f"support.{key}"
-    v = table.get(key)
-    if v is None:
-        raise CaseError(f"{where}: missing key (needed by the dynamics)")
-
-    def shape(x):
-        if isinstance(x, bool) or isinstance(x, str):
-            return None
-        if isinstance(x, (int, float)):
-            return ()
-        if isinstance(x, list) and len(x) == 2:
-            inner = {shape(y) for y in x}
-            return (2,) + inner.pop() if len(inner) == 1 and None not in inner else None
-        return None
-
-    s = shape(v)
-    if s not in ((), (2,), (2, 2), (2, 2, 2)):
-        raise CaseError(f"{where}: expected a number, [pinion, gear], a 2x2 matrix [[xx, xy], [yx, yy]] or "
-                        f"[[2x2 pinion], [2x2 gear]], got {v!r}")
-    a = np.asarray(v, dtype=float)
-    if not np.all(np.isfinite(a)):
-        raise CaseError(f"{where}: must be finite, got {v!r}")
-    if a.ndim == 0:
-        a = np.full(2, float(a))
-    if a.ndim == 1:
-        a = a[:, None, None] * np.eye(2)
-    if a.ndim == 2:
-        a = np.stack([a, a])
-    if not np.all(np.diagonal(a, axis1=-2, axis2=-1) > 0):
-        raise CaseError(f"{where}: must be > 0 (the direct terms, the diagonal of a matrix), got {v!r}")
-    return a
-
-
-def build_model(case, mesh, faults, damping_ratio: float | None = None):
-    """The 6-DOF bending–torsion model of a case (seed 000): masses, inertias, supports (:func:`support_matrices`),
-    operating point."""
-    import equinox as eqx
-
-    from .dynamics import BendingTorsionPair, MeshInterface
-    from .errors import CaseError
-    from .faults import FourierGearError
-    from .stiffness import tabulate
-
-    pair_t, sup, op = case.pair_table, case.support, case.operating
-
-    def positive(table, key, where, default=None):
-        v = table.get(key, default)
-        if v is None:
-            raise CaseError(f"{where}.{key}: missing key (needed by the dynamics)")
-        vals = v if isinstance(v, list) else [v]
-        if any(isinstance(x, bool) or not isinstance(x, (int, float)) or not x > 0 for x in vals):
-            raise CaseError(f"{where}.{key}: must be > 0, got {v!r}")
-        return v
-
-    mass = positive(pair_t, "mass", "pair")
-    inertia = positive(pair_t, "inertia", "pair")
-    stiffness = support_matrices(sup, "stiffness")
-    damping = support_matrices(sup, "damping")
-    rpm = positive(op, "pinion_speed_rpm", "operating")
-    torque = positive(op, "pinion_torque", "operating")
-    ratio = op.get("mesh_damping_ratio", 0.05) if damping_ratio is None else damping_ratio
-    friction = op.get("friction_coefficient", 0.0)
-    half_backlash = op.get("half_backlash", 0.0)
-    for key, v in (("mesh_damping_ratio", ratio), ("friction_coefficient", friction), ("half_backlash", half_backlash)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
-            raise CaseError(f"operating.{key}: must be a number >= 0, got {v!r}")
-    pair = case.pair
-    errors = [f for f in faults if isinstance(f, FourierGearError)]
-    interface = MeshInterface(eqx.filter_jit(tabulate)(mesh), pair.teeth[1] / pair.teeth[0], half_backlash, errors)
-    return BendingTorsionPair(
-        interface, mass, inertia, pair.base_radius, stiffness, damping, torque / float(pair.base_radius[0]),
-        rpm * 2 * np.pi / 60, ratio, friction, pair.teeth[0],
-    )
-
-
 def cmd_simulate(args) -> int:
+    """The response of the case's 6-DOF model as an acquisition system records it: solved on the jump-aligned grid at
+    an oversampled rate, anti-alias filtered (linear phase) and decimated (jgear.signals.AcquisitionPlan, the chain
+    of the sweep and the demo); ``--raw``: the sampled channels, no filter; ``--solver adaptive``: the reference
+    solver. The CSV's first line says what was applied."""
+    import math
+
     import equinox as eqx
 
-    from .dynamics import simulate
-    from .io import load_case, write_csv
+    from .case import build_mesh, build_model, load_case
+    from .io import stage, write_csv
+    from .signals import PASSBAND, AcquisitionPlan
 
+    for option, v in (("--duration", args.duration), ("--sample-rate", args.sample_rate)):
+        if not (math.isfinite(v) and v > 0):
+            raise JGearError(f"{option}: must be a finite number > 0, got {v:g}")
+    if args.transient is not None and not (math.isfinite(args.transient) and args.transient >= 0):
+        raise JGearError(f"--transient: must be a finite number >= 0, got {args.transient:g}")
+    outputs = _outputs(args, **{"--out": args.out, "--plot": args.plot})
     case = load_case(args.case)
-    if not args.sample_rate > 0:
-        raise JGearError(f"--sample-rate: must be > 0, got {args.sample_rate}")
-    mesh, faults = build_mesh(case)
+    mesh, faults = build_mesh(case)  # every input is checked before the first progress line
     model = build_model(case, mesh, faults)
     fm = float(model.mesh_frequency)
+    rpm = float(case.operating["pinion_speed_rpm"])
+    at = f"f_m = {fm:.6g} Hz at operating.pinion_speed_rpm = {rpm:g}"
     if args.duration < 1.0 / fm:
-        raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s), got {args.duration:g}")
-    if args.sample_rate < 2.0 * fm:
-        raise JGearError(f"--sample-rate: must be at least twice the mesh frequency ({2 * fm:.4g} Hz), got {args.sample_rate:g}")
+        raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s; {at}), got "
+                         f"{args.duration:g}")
+    # the filtered record keeps the mesh frequency inside the filter's flat band (0.42 fs)
+    least = 2.0 * fm if args.raw else fm / PASSBAND
+    if args.sample_rate < least:
+        band = "" if args.raw else " and inside the anti-alias filter's flat band (f_m / 0.42)"
+        raise JGearError(f"--sample-rate: must be at least twice the mesh frequency{band}: {least:.6g} Hz ({at}), "
+                         f"got {args.sample_rate:g}")
+    transient = args.transient if args.transient is not None or not args.raw else 0.0
+    stage("choosing the oversampling from the model's highest natural frequency" if not args.raw else
+          "choosing the solver steps from the model's highest natural frequency")
+    plan = AcquisitionPlan(model, args.duration, args.sample_rate, transient, raw=args.raw, where="--")
+    # the operating speed static (a Python float): the record's checks are done here, so the compiled program holds
+    # no error callback and JAX's persistent compilation cache can keep it for the next run
+    fixed = eqx.tree_at(lambda m: m.speed, model, float(model.speed))
+    stage(f"solving {plan.n_int} samples at {plan.rate:g} Hz ({args.solver} solver; compiling first)")
     try:
-        response = eqx.filter_jit(lambda m: simulate(m, args.duration, args.sample_rate, args.transient))(model)
-    except Exception as e:  # diffrax raises on solver failure (throw=True) with its result code
+        if args.solver == "adaptive":
+            run, arg = (lambda m, j: plan.run(m, None, throw=False, jump_ts=j)), plan.jump_times(model)
+        else:
+            run, arg = (lambda m, g: plan.run(m, g, throw=False)), plan.grid(model)
+        record = eqx.filter_jit(run)(fixed, arg)
+        result = int(record.result)
+    except JGearError:
+        raise
+    except Exception as e:  # e.g. a step budget or memory failure
         raise JGearError(f"{args.case}: the solver failed ({str(e).splitlines()[0]}); nothing written") from None
-    columns = {"time": np.asarray(response.time)}
-    columns.update({k: np.asarray(v) for k, v in response.channels.items()})
+    if result != 0:  # 0: diffrax's RESULTS.successful
+        raise JGearError(f"{args.case}: the solver failed (diffrax result code {result}: a step too large or a "
+                         f"non-finite state); nothing written")
+    stage("writing")
+    columns = {"time": np.asarray(record.time)}
+    columns.update({k: np.asarray(v) for k, v in record.channels.items()})
     if not all(np.all(np.isfinite(v)) for v in columns.values()):
         raise JGearError(f"{args.case}: the response has non-finite values; nothing written")
-    write_csv(args.out, columns)
-    if args.plot:
-        from .plotting import plot_response
+    with outputs:
+        write_csv(outputs.path("--out"), columns, comment=plan.describe(adaptive=args.solver == "adaptive"))
+        if args.plot:
+            from .plotting import plot_response
 
-        f_p = fm / case.pair.teeth[0]
-        plot_response({Path(args.case).name: (columns["time"], columns["dte"])}, args.sample_rate, fm, f_p, args.plot)
+            f_p = fm / case.pair.teeth[0]
+            plot_response({Path(args.case).name: (columns["time"], columns["dte"])}, args.sample_rate, fm, f_p,
+                          outputs.path("--plot"))
     rms = float(np.sqrt(np.mean(columns["pinion_y_acceleration"] ** 2)))
-    print(f"wrote {args.out}: {columns['time'].size} samples at {args.sample_rate:g} Hz, f_m = {fm:.2f} Hz, "
-          f"RMS pinion y acceleration {rms:.4g} m/s^2, {int(response.steps)} solver steps")
+    kind = "raw sampled channels" if args.raw else f"oversampled x{plan.factor}, anti-alias filtered"
+    print(f"wrote {args.out}: {columns['time'].size} samples at {args.sample_rate:g} Hz ({kind}), f_m = {fm:.2f} Hz, "
+          f"RMS pinion y acceleration {rms:.4g} m/s^2, {int(record.steps)} solver steps")
     return 0
 
 
 def cmd_update(args) -> int:
-    """Fit the support of one member to measured FRFs and write the updated case (issue #6)."""
+    """Fit the support of one member to measured FRFs and write the updated case."""
     import tomllib
 
     import equinox as eqx
     import jax.numpy as jnp
 
-    from .io import load_case
+    from .case import build_mesh, build_model, load_case, support_matrices
+    from .io import stage
     from .updating import MeasuredFRF, SupportParams, fit_support_jit, read_frf
     from .updating._case_update import updated_case_text
-    from .updating._report import (Staged, natural_frequencies, plot_frfs, plot_spectra, report_markdown,
-                                   response_spectra)
+    from .updating._report import natural_frequencies, plot_frfs, plot_spectra, report_markdown, response_spectra
 
-    case = load_case(args.case)
-    m = ("pinion", "gear").index(args.member)
+    m = MEMBERS.index(args.member)
     if args.bearings < 1:
         raise JGearError(f"--bearings: must be >= 1, got {args.bearings}")
     if args.mass is not None and not args.mass > 0:
         raise JGearError(f"--mass: must be > 0, got {args.mass}")
+    names = {"--out": args.out}
+    if args.report:
+        report = Path(args.report)
+        figures = {"frf": f"{report.stem}_frf.png", "spectrum": f"{report.stem}_spectrum.png"}
+        names.update({"--report": report, "the FRF figure": report.parent / figures["frf"],
+                      "the spectrum figure": report.parent / figures["spectrum"]})
+    outputs = _outputs(args, **names)
+    case = load_case(args.case)
     measured = read_frf(args.frf)
     mesh, faults = build_mesh(case)
     model = build_model(case, mesh, faults)
     if args.report:
         fm = float(model.mesh_frequency)
-        if not args.duration >= 1.0 / fm:
-            raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s), got {args.duration:g}")
-        if not args.sample_rate >= 2.0 * fm:
-            raise JGearError(f"--sample-rate: must be at least twice the mesh frequency ({2 * fm:.4g} Hz), "
-                             f"got {args.sample_rate:g}")
-        if not args.transient >= 0:
-            raise JGearError(f"--transient: must be >= 0, got {args.transient:g}")
+        _check_record_options(args, fm)
     n = args.bearings
     mass = float(model.mass[m]) if args.mass is None else args.mass
     guess = SupportParams(model.support_stiffness[m] / n, model.support_damping[m] / n, mass, n)
     unnamed = MeasuredFRF(measured.frequency, measured.frf, measured.weight, measured.coherence)  # one compilation
+    stage(f"fitting the {args.member} support to {Path(args.frf).name} ({args.method})")
     fit = fit_support_jit(unnamed, guess, method=args.method)
     values = np.asarray(fit.values)
     if not np.all(np.isfinite(values)) or not bool(fit.converged):
-        raise JGearError(f"{args.frf}: the {args.method} fit did not converge ({int(fit.steps)} steps); nothing written")
+        raise JGearError(f"{args.frf}: the {args.method} fit did not converge ({int(fit.steps)} steps); "
+                         "nothing written")
     stiffness, damping = np.array(model.support_stiffness), np.array(model.support_damping)
     stiffness[m], damping[m] = np.asarray(fit.params.total_stiffness()), np.asarray(fit.params.total_damping())
     note = (f"support of the {args.member} identified by jgear update from {Path(args.frf).name} "
@@ -244,92 +186,55 @@ def cmd_update(args) -> int:
     text = updated_case_text(Path(args.case).read_text(), {"stiffness": stiffness, "damping": damping}, note)
     table = tomllib.loads(text).get("support", {})
     support_matrices(table, "stiffness"), support_matrices(table, "damping")  # the new case must build
-    staged = Staged()
-    try:
-        out = staged.path(args.out)
-        out.write_text(text)
+    spectra = modes = None
+    if args.report:
+        stage("simulating the model before and after the update for the report")
+        after = eqx.tree_at(lambda mm: (mm.support_stiffness, mm.support_damping), model,
+                            (jnp.asarray(stiffness), jnp.asarray(damping)))
+        channel = f"{args.member}_y_acceleration"
+        spectra = response_spectra({"before": model, "after": after}, args.duration, args.sample_rate,
+                                   args.transient, channel)
+        modes = natural_frequencies({"before": model, "after": after})
+    with outputs:
+        outputs.path("--out").write_text(text)
         if args.report:
-            report = Path(args.report)
-            after = eqx.tree_at(lambda mm: (mm.support_stiffness, mm.support_damping), model,
-                                (jnp.asarray(stiffness), jnp.asarray(damping)))
-            channel = f"{args.member}_y_acceleration"
-            spectra = response_spectra({"before": model, "after": after}, args.duration, args.sample_rate,
-                                       args.transient, channel)
-            modes = natural_frequencies({"before": model, "after": after})
-            figures = {"frf": f"{report.stem}_frf.png", "spectrum": f"{report.stem}_spectrum.png"}
-            plot_frfs(staged.path(report.parent / figures["frf"]), measured, guess, fit.params)
-            plot_spectra(staged.path(report.parent / figures["spectrum"]), spectra, float(model.mesh_frequency), channel)
+            plot_frfs(outputs.path("the FRF figure"), measured, guess, fit.params)
+            plot_spectra(outputs.path("the spectrum figure"), spectra, float(model.mesh_frequency), channel)
             title = f"Support update of the {args.member}: {Path(args.case).name}"
-            staged.path(report).write_text(report_markdown(title, measured, fit, args.method,
-                                                           {"stiffness": stiffness, "damping": damping}, figures,
-                                                           modes, spectra, channel))
-        staged.commit()
-    except BaseException:
-        staged.discard()
-        raise
+            outputs.path("--report").write_text(report_markdown(title, measured, fit, args.method,
+                                                                {"stiffness": stiffness, "damping": damping}, figures,
+                                                                modes, spectra, channel))
     rows = {r["name"]: r for r in fit.table()}
     summary = ", ".join(f"{k} {rows[k]['value']:.4g} [{rows[k]['lower']:.4g}, {rows[k]['upper']:.4g}]"
                         for k in ("k_xx", "k_yy", "c_xx", "c_yy"))
     print(f"wrote {args.out}: {args.member} support per bearing (95 % intervals) {summary}; FRF error "
-          f"{float(fit.initial_error):.3g} -> {float(fit.error):.3g}" + (f"; report {args.report}" if args.report else ""))
+          f"{float(fit.initial_error):.3g} -> {float(fit.error):.3g}"
+          + (f"; report {args.report}" if args.report else ""))
     return 0
 
 
+def _check_record_options(args, fm: float) -> None:
+    """--duration, --sample-rate and --transient of a simulated record, checked where they enter."""
+    for option, v in (("--duration", args.duration), ("--sample-rate", args.sample_rate),
+                      ("--transient", args.transient)):
+        if not np.isfinite(v):
+            raise JGearError(f"{option}: must be a finite number, got {v:g}")
+    if not args.transient >= 0:
+        raise JGearError(f"--transient: must be >= 0 s, got {args.transient:g}")
+    if not args.duration >= 1.0 / fm:
+        raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s), got {args.duration:g}")
+    if not args.sample_rate >= 2.0 * fm:
+        raise JGearError(f"--sample-rate: must be at least twice the mesh frequency ({2 * fm:.4g} Hz at this "
+                         f"speed), got {args.sample_rate:g}")
+
+
 def cmd_diagnose(args) -> int:
-    """Find the cause behind a measured record (issue #7): write the discovery report (JSON) and, with --report, a
-    Markdown report with its two PNG figures next to it; all or nothing."""
-    import jax
-    import jax.numpy as jnp
+    """Find the cause behind a measured record: write the discovery report (JSON) and, with --report, a Markdown
+    report with its two PNG figures next to it; all or nothing."""
+    from .discovery import diagnose_files
+    from .discovery._report import summary_line
 
-    from .discovery._record import read_record, record_settings
-    from .discovery._report import plot_diagnosis, report_json, report_markdown, summary_line
-    from .io import load_case
-    from .updating._report import Staged
-
-    case = load_case(args.case)
-    settings = record_settings(case)  # the [record] keys first: cheap, before the model is built
-    out = Path(args.out)
-    outputs = {"--out": out}
-    if args.report:
-        report = Path(args.report)
-        figures = {"spectrum": f"{report.stem}_spectrum.png", "tsa": f"{report.stem}_tsa.png"}
-        outputs.update({"--report": report, "the spectrum figure": report.parent / figures["spectrum"],
-                        "the TSA figure": report.parent / figures["tsa"]})
-    taken = {Path(args.case).resolve(): "the case file", settings.file.resolve(): "the record file"}
-    for what, path in outputs.items():
-        if path.resolve() in taken:
-            raise JGearError(f"{what}: {path} would overwrite {taken[path.resolve()]}")
-        taken[path.resolve()] = what
-    mesh, faults = build_mesh(case)
-    model = build_model(case, mesh, faults)
-    known = jax.eval_shape(model.channels, jnp.zeros(1), jnp.zeros((1, model.initial_state().size)))
-    record = read_record(case, known)
-
-    from .discovery import diagnose
-
-    diagnosis = diagnose(case, record)
-    text = report_json(diagnosis)
-    new_dirs = sorted({p for path in outputs.values() for p in [path.parent.resolve(), *path.parent.resolve().parents]
-                       if not p.exists()}, key=lambda p: -len(p.parts))  # made by the staging; removed on failure
-    staged = Staged()
-    try:
-        try:
-            staged.path(out).write_text(text)
-            if args.report:
-                plot_diagnosis(diagnosis, staged.path(outputs["the spectrum figure"]),
-                               staged.path(outputs["the TSA figure"]))
-                title = f"Diagnosis of {Path(settings.file).name}: {Path(args.case).name}"
-                staged.path(report).write_text(report_markdown(diagnosis, figures, title))
-            staged.commit()
-        except OSError as e:
-            raise JGearError(f"{e.filename or args.out}: cannot write the report ({e.strerror or e}); nothing "
-                             f"written") from None
-    except BaseException:
-        staged.discard()
-        for folder in new_dirs:
-            if folder.is_dir() and not any(folder.iterdir()):
-                folder.rmdir()
-        raise
+    diagnosis = diagnose_files(args.case, args.out, args.report)
     print(f"wrote {args.out}: {summary_line(diagnosis)}" + (f"; report {args.report}" if args.report else ""))
     return 0
 
@@ -340,6 +245,21 @@ def cmd_demo(args) -> int:
     if not args.record_duration > 0:
         raise JGearError(f"--record-duration: must be > 0, got {args.record_duration:g}")
     run_demo(Path(args.out), record_duration=args.record_duration)
+    return 0
+
+
+def cmd_compliance(args) -> int:
+    from .case import load_case
+    from .case._compliance import compliance_table
+    from .io import write_csv
+
+    case = load_case(args.case)
+    cols = compliance_table(case, args.member, args.tooth, args.positions)
+    if not all(np.all(np.isfinite(v)) for v in cols.values()):
+        raise JGearError(f"{args.case}: the compliance computation gave non-finite values; nothing written")
+    write_csv(args.out, cols, comment=f"single-tooth compliance, {args.member}, m/N along the line of action")
+    c = cols["tooth_compliance"]
+    print(f"wrote {args.out}: {c.size} positions ({args.member}), tooth compliance {c.min():.4e} .. {c.max():.4e} m/N")
     return 0
 
 
@@ -355,10 +275,20 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("simulate", help="dynamic response of the 6-DOF pair to CSV at the acquisition rate")
     m.add_argument("case", help="case file (TOML)")
     m.add_argument("--duration", type=float, required=True, help="recorded duration, s")
-    m.add_argument("--out", required=True, help="output CSV: time plus the channels")
+    m.add_argument("--out", required=True, help="output CSV: a '#' line saying what filter was applied, then time "
+                                                "(s from the start of the simulation) plus the channels")
     m.add_argument("--sample-rate", type=float, default=51200.0, help="Hz (default 51200)")
-    m.add_argument("--transient", type=float, default=0.0, help="start-up time simulated and discarded, s")
-    m.add_argument("--plot", help="optional figure (PNG): DTE and its spectrum with the mesh harmonics and sidebands")
+    m.add_argument("--transient", type=float, default=None,
+                   help="start-up time simulated and discarded, s: the time of the first sample (default: the "
+                        "anti-alias filter's half length, 0 with --raw)")
+    m.add_argument("--raw", action="store_true",
+                   help="the model's channels sampled at the sample rate, no anti-alias filter (aliased: the "
+                        "stiffness jumps give the accelerations content far above Nyquist)")
+    m.add_argument("--solver", choices=("grid", "adaptive"), default="grid",
+                   help="grid (default): fixed Dopri8 steps on a grid aligned to the samples and the stiffness "
+                        "jumps; adaptive: Dopri8 with error control (rtol 1e-8, told the jumps), the reference, slower")
+    m.add_argument("--plot", help="optional figure (PNG): DTE and its spectrum (the largest whole number of pinion "
+                                  "revolutions) with the mesh harmonics and sidebands")
     m.set_defaults(func=cmd_simulate)
     w = sub.add_parser("sweep", help="fault-severity sweep into a resumable Zarr fault database")
     w.add_argument("sweep", help="sweep file (TOML)")
@@ -371,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("case", help="case file (TOML)")
     u.add_argument("--frf", required=True, help="measured 2x2 support accelerances: UFF type 58 (.uff/.unv) or CSV")
     u.add_argument("--out", required=True, help="updated case file (TOML; the original content kept)")
-    u.add_argument("--member", choices=("pinion", "gear"), default="pinion", help="whose support (default pinion)")
+    u.add_argument("--member", choices=MEMBERS, default="pinion", help="whose support (default pinion)")
     u.add_argument("--report", help="optional Markdown report; its PNG figures are written next to it")
     u.add_argument("--method", choices=("lm", "adam_lbfgs", "lbfgs", "adam"), default="lm",
                    help="optimiser (default lm: Levenberg-Marquardt)")
@@ -390,32 +320,81 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_diagnose)
     d = sub.add_parser("demo", help="the main job on the built-in example, with figures")
     d.add_argument("--out", default="jgear-demo", help="folder for the figures and tables (default ./jgear-demo)")
-    d.add_argument("--record-duration", type=float, default=1.0,
-                   help="seconds of the built-in example record the demo diagnoses (default 1)")
+    d.add_argument("--record-duration", type=float, default=0.5,
+                   help="seconds of the built-in example record the demo diagnoses (default 0.5; the full example: 1)")
     d.set_defaults(func=cmd_demo)
+    c = sub.add_parser("compliance", help="single-tooth compliance components along the active profile to CSV")
+    c.add_argument("case", help="case file (TOML); its [[fault]] tables on the tooth apply")
+    c.add_argument("--member", choices=MEMBERS, required=True, help="pinion or gear")
+    c.add_argument("--tooth", type=int, default=None,
+                   help="tooth index (default: the member's first faulty tooth, else 0)")
+    c.add_argument("--out", required=True, help="output CSV: load_radius,roll_angle_deg,load_angle_deg,bending,shear,"
+                   "axial,foundation,hertz,tooth_compliance (m, deg, m/N)")
+    c.add_argument("--positions", type=int, default=64, help="load positions, SAP to tip (default 64, at least 50)")
+    c.set_defaults(func=cmd_compliance)
+    for command in sub.choices.values():  # options every command takes
+        command.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+        command.add_argument("--no-compile-cache", action="store_true",
+                             help="do not use the persistent compilation cache (default: under ~/.cache/jgear/jax)")
     return parser
 
 
 def cmd_sweep(args) -> int:
     from .sweep import export_netcdf, load_sweep, run_sweep
 
+    outputs = _outputs(args, **{"--netcdf": args.netcdf})
+    if args.netcdf and Path(args.netcdf).resolve() == Path(args.out).resolve():
+        raise JGearError(f"--netcdf: {args.netcdf} is the Zarr store given by --out")
     spec = load_sweep(args.sweep)
-    summary = run_sweep(spec, args.out, scheduler=args.scheduler, progress=not args.no_progress)
+    summary = run_sweep(spec, args.out, scheduler=args.scheduler, progress=not (args.no_progress or args.quiet))
     t = summary["time"]
     print(f"{args.out}: {summary['cases']} cases, {summary['batches_run']} batches run in {t['total']:.1f} s "
           f"(prepare {t['prepare']:.1f} s, solve {t['solve']:.1f} s, write {t['write']:.1f} s)")
     if summary["failed"]:
         print(f"solver failed for cases {summary['failed']} (their values are NaN, solver_result != 0)")
     if args.netcdf:
-        export_netcdf(args.out, args.netcdf)
+        with outputs:
+            export_netcdf(args.out, outputs.path("--netcdf"))
         print(f"wrote {args.netcdf}")
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def compile_cache_dir() -> Path:
+    """Where the command line keeps JAX's persistent compilation cache: ``$JGEAR_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/jgear/jax`` (``~/.cache/jgear/jax``)."""
+    import os
+
+    if os.environ.get("JGEAR_CACHE_DIR"):
+        return Path(os.environ["JGEAR_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "jgear" / "jax"
+
+
+def _enable_compile_cache() -> None:
+    """JAX's persistent compilation cache for programs that took more than a second to compile (a second run of a
+    command reuses them). A cache folder that cannot be made is skipped, not an error."""
+    import jax
+
+    folder = compile_cache_dir()
     try:
-        return args.func(args)
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return
+    jax.config.update("jax_compilation_cache_dir", str(folder))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit code (2 with one line on stderr for bad input)."""
+    args = build_parser().parse_args(argv)
+    from .io import progress
+
+    try:
+        if not args.no_compile_cache:
+            _enable_compile_cache()
+        with progress(enabled=not args.quiet):
+            return args.func(args)
     except JGearError as e:
         print(f"jgear: error: {e}", file=sys.stderr)
         return 2

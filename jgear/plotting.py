@@ -6,8 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ._members import MEMBERS
 
-def _plt():
+
+def pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend (imported only when a figure is made)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -18,7 +21,7 @@ def _plt():
 
 def plot_mesh_stiffness(theta_deg, k, pairs, path: str | Path, title: str = "", mean: float | None = None) -> None:
     """Mesh stiffness over one pinion revolution (top) and pairs in contact (bottom)."""
-    plt = _plt()
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     a1.plot(theta_deg, np.asarray(k) / 1e8, lw=1.0)
     if mean is not None:
@@ -36,7 +39,7 @@ def plot_mesh_stiffness(theta_deg, k, pairs, path: str | Path, title: str = "", 
 
 def plot_demo(result: dict, path: str | Path) -> None:
     """The demo figure: TVMS over two mesh periods, the compliance components along the path, the tooth profiles."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 2, figsize=(12, 8))
     th, k = result["theta_deg"], result["k"]
     ax[0, 0].plot(th, k / 1e8, lw=1.0, label="healthy")
@@ -54,9 +57,10 @@ def plot_demo(result: dict, path: str | Path) -> None:
     loc = result["local_deg"]
     for name, v in result["components"].items():
         ax[1, 0].semilogy(loc, v, label=name)
-    ax[1, 0].set(xlabel="pinion angle from pitch point (deg)", ylabel="compliance (m/N)", title="Components along the path of contact")
+    ax[1, 0].set(xlabel="pinion angle from pitch point (deg)", ylabel="compliance (m/N)",
+                 title="Components along the path of contact")
     ax[1, 0].legend(fontsize=7, ncol=2)
-    for (x, y), name, colour in zip(result["profiles"], ("pinion", "gear"), ("C0", "C1")):
+    for (x, y), name, colour in zip(result["profiles"], MEMBERS, ("C0", "C1")):
         for side in (1.0, -1.0):
             ax[1, 1].plot(side * y * 1e3, (x - x[0]) * 1e3, color=colour, label=name if side > 0 else None)
     ax[1, 1].set(xlabel="mm", ylabel="mm from root circle", title="Tooth profiles (involute + trochoid fillet)")
@@ -67,16 +71,30 @@ def plot_demo(result: dict, path: str | Path) -> None:
     plt.close(fig)
 
 
+def whole_revolutions(n: int, fs: float, fp: float) -> tuple[int, int]:
+    """(revolutions, samples): the largest whole number of pinion revolutions (``fp`` Hz) in ``n`` samples at ``fs``
+    and the samples they span (to the nearest sample); (0, n) for a record shorter than one revolution."""
+    revs = int(np.floor(n * fp / fs + 1e-9))
+    if revs < 1:
+        return 0, n
+    return revs, min(n, int(round(revs * fs / fp)))
+
+
 def plot_response(responses: dict, fs: float, fm: float, fp: float, path: str | Path) -> None:
-    """DTE over two pinion revolutions and its amplitude spectrum (whole revolutions, no window) for each case,
-    with the mesh harmonics n·f_m (dashed) and the first sidebands n·f_m ± f_pinion (dotted) marked."""
-    plt = _plt()
+    """DTE over the first two pinion revolutions and its amplitude spectrum over the largest whole number of pinion
+    revolutions (no window: the shaft and mesh lines fall on bins) for each case, with the mesh harmonics n·f_m
+    (dashed) and the first sidebands n·f_m ± f_pinion (dotted) marked. A record shorter than one revolution is
+    transformed whole (the title says so)."""
+    plt = pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 7))
+    spans = set()
     for name, (t, dte) in responses.items():
         t, dte = np.asarray(t), np.asarray(dte)
-        keep = t < 2.0 / fp
-        a1.plot(t[keep] * 1e3, dte[keep] * 1e6, lw=0.8, label=name)
-        x = dte - dte.mean()
+        keep = t - t[0] < 2.0 / fp
+        a1.plot((t[keep] - t[0]) * 1e3, dte[keep] * 1e6, lw=0.8, label=name)
+        revs, n = whole_revolutions(dte.size, fs, fp)
+        spans.add(revs)
+        x = dte[:n] - dte[:n].mean()
         spec = np.abs(np.fft.rfft(x)) * 2 / x.size
         f = np.fft.rfftfreq(x.size, 1 / fs)
         a2.semilogy(f, np.maximum(spec, 1e-14) * 1e6, lw=0.8, label=name)
@@ -84,9 +102,11 @@ def plot_response(responses: dict, fs: float, fm: float, fp: float, path: str | 
         a2.axvline(n * fm, color="k", ls="--", lw=0.6)
         for s in (-1, 1):
             a2.axvline(n * fm + s * fp, color="grey", ls=":", lw=0.6)
-    a1.set(xlabel="time (ms)", ylabel="DTE (µm)", title="Dynamic transmission error")
+    a1.set(xlabel="time from the first sample (ms)", ylabel="DTE (µm)", title="Dynamic transmission error")
+    span = ("the whole record (shorter than one pinion revolution)" if spans == {0} else
+            f"{'/'.join(str(r) for r in sorted(spans))} whole pinion revolution{'s' if spans != {1} else ''}")
     a2.set(xlim=(0, 4.5 * fm), ylim=(1e-6, None), xlabel="frequency (Hz)", ylabel="amplitude (µm)",
-           title="Spectrum: mesh harmonics (dashed) and ±f_pinion sidebands (dotted)")
+           title=f"Spectrum of {span}: mesh harmonics (dashed) and ±f_pinion sidebands (dotted)")
     a1.legend(loc="upper right")
     a2.legend(loc="upper right")
     fig.tight_layout()

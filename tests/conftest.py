@@ -13,10 +13,10 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 if os.environ.get("JGEAR_TEST_XLA_O0") == "1":
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 
-import jax  # noqa: E402
-import pytest  # noqa: E402
+import jax
+import pytest
 
-import jgear  # noqa: F401  (float64)
+import jgear
 
 jax.config.update("jax_numpy_rank_promotion", "allow")
 

@@ -1,7 +1,7 @@
-"""Ground truth for the hidden-effect tests of issue #7 (discovery): "measured" vibration records of the built-in
+"""Ground truth for the hidden-effect tests of the discovery: "measured" vibration records of the built-in
 23/84 spur pair from a truth that is richer than jgear's own dynamic model, with one effect hidden at random.
 
-The generator is independent of the code under test. It uses jgear only for the case file (``jgear.io``), the
+The generator is independent of the code under test. It uses jgear only for the case file (``jgear.case``), the
 geometry and the tooth compliances (``jgear.geometry``, ``jgear.faults`` and the methods ``components``,
 ``fault_change``, ``gaps`` of ``jgear.stiffness.MeshStiffness``, evaluated on this module's own grid); it never
 imports ``jgear.stiffness.tabulate`` / ``MeshStiffnessTable``, ``jgear.dynamics``, ``jgear.sweep``,
@@ -123,10 +123,9 @@ def _support(value) -> np.ndarray:
 @functools.lru_cache(maxsize=1)
 def _design():
     """Case, geometry, inertias, supports and the healthy compliance tables (cached; NumPy)."""
-    from jgear.io import example_case_path, load_case
-    from jgear.stiffness import MeshStiffness
-
+    from jgear.case import example_case_path, load_case
     from jgear.faults import ProfileError
+    from jgear.stiffness import MeshStiffness
 
     case = load_case(example_case_path())
     pair = case.pair
@@ -158,7 +157,7 @@ def _design():
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def pitch_point_height(member: str) -> float:
     """Height u (m above the root circle along the tooth centre line, jgear's ``position``) of the pitch-point
     contact on ``member``'s tooth."""
@@ -186,12 +185,13 @@ def _fault(truth):
 
 
 def draw_truth(cause: str, seed: int) -> dict:
-    """A random truth: ``cause`` with its parameters and the nuisances, all drawn from ``numpy.random.default_rng(seed)``
-    (nuisances first, so the same seed gives the same nuisances for every cause). SI units."""
+    """A random truth: ``cause`` with its parameters and the nuisances, all drawn from
+    ``numpy.random.default_rng(seed)`` (nuisances first, so the same seed gives the same nuisances for every cause).
+    SI units."""
     if cause not in CAUSES:
         raise ValueError(f"cause: must be one of {CAUSES}, got {cause!r}")
     rng = np.random.default_rng(int(seed))
-    uni = lambda lo_hi: float(rng.uniform(*lo_hi))  # noqa: E731
+    uni = lambda lo_hi: float(rng.uniform(*lo_hi))
     nuisance = {k: uni(RANGES[k]) for k in ("damping_ratio", "stiffness_scale", "gain", "snr_db")}
     member = tooth = None
     params: dict = {}
@@ -232,7 +232,7 @@ def nominal_truth(cause: str = "none", member=None, tooth=None, parameters=None,
 
 
 # ---- per-tooth compliance tables ------------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _change_fn(kind: str, member: str):
     """Jitted (severity leaves → per-node compliance change of the faulty tooth); one compile per kind and member."""
     from jgear.faults import RectangularPit, RootCrack
@@ -319,7 +319,7 @@ def _mesh(P, t, ts):
     x = jnp.clip((s - P["w0"]) / P["dnode"], 0.0, nn - 1.0)
     i = jnp.clip(jnp.floor(x).astype(int), 0, nn - 2)
     a = x - i
-    lerp = lambda tab, row: (1.0 - a) * tab[row, i] + a * tab[row, i + 1]  # noqa: E731
+    lerp = lambda tab, row: (1.0 - a) * tab[row, i] + a * tab[row, i + 1]
     comp = lerp(P["cp"], n % P["cp"].shape[0]) + lerp(P["cg"], n % P["cg"].shape[0]) + P["hertz"]
     k = jnp.where(inside, P["kscale"] / comp, 0.0)
     gap = (1.0 - a) * P["gap"][i] + a * P["gap"][i + 1]
@@ -421,7 +421,7 @@ def _integrate(P, start, n_steps: int):
     return out, y_end
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def anti_alias_filter(oversample: int) -> np.ndarray:
     """The FIR applied at the internal rate R·fs to the interval means of ÿ (normalised; even length, so that its
     half-sample delay re-centres the interval means on the internal grid): a Kaiser low-pass (``firwin``, cutoff

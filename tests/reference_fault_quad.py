@@ -5,8 +5,9 @@ centre) -- not in the involute roll parameter.  Pure numpy/scipy; imports no pro
 Units: m, rad, N; load F = 1 at the contact point.  Run it to print values and self-check.
 """
 import warnings
+
 import numpy as np
-from scipy.integrate import quad, IntegrationWarning
+from scipy.integrate import IntegrationWarning, quad
 from scipy.optimize import brentq
 
 QUAD = dict(epsabs=0.0, epsrel=1e-12, limit=200)
@@ -72,12 +73,12 @@ def tooth_compliance_ref(rb, rf, a2, a1, E, nu, L, crack=None, pit=None):
 
     def section(x):
         t = thick(x)
-        I, A = t ** 3 * L / 12.0, t * L
+        inertia, A = t ** 3 * L / 12.0, t * L
         if pit is not None and xp0 <= x <= xp1:
             d = pit["depth"]
             dI = pit["width"] * d ** 3 / 12.0 + A * dA * (h(x) - d / 2.0) ** 2 / (A - dA)
-            I, A = I - dI, A - dA
-        return I, A
+            inertia, A = inertia - dI, A - dA
+        return inertia, A
 
     M = lambda x: (xc - x) * c - hc * s
     pts = sorted(p for p in set(pts) if x_bot < p < xc)

@@ -4,13 +4,12 @@ import csv
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from jgear.case import example_case_path
 from jgear.cli import main
-from jgear.io import example_case_path
 
 GOOD = example_case_path().read_text()
 
@@ -52,7 +51,8 @@ def replace(key_line, new):
         (replace("teeth = [23, 84]", "teeth = [23.5, 84]"), "pair.teeth"),
         (replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 40.0"), "pair.pressure_angle_deg"),
         (replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 8.0"), "pair.pressure_angle_deg"),
-        (replace("teeth = [23, 84]", "teeth = [11, 84]").replace("[0.008, 0.030]", "[0.004, 0.030]"), "pair.profile_shift"),
+        (replace("teeth = [23, 84]", "teeth = [11, 84]").replace("[0.008, 0.030]", "[0.004, 0.030]"),
+         "pair.profile_shift"),
         (replace("addendum_coeff = 1.0", "addendum_coeff = 0.4"), "contact ratio"),
         (replace("bore_radius = [0.008, 0.030]", "bore_radius = [0.021, 0.030]"), "pair.bore_radius"),
         (replace("module = 0.002 ", "# module = 0.002 "), "pair.module: missing key"),
@@ -83,6 +83,7 @@ def test_console_script_exit_code(tmp_path):
     assert r.returncode == 2 and "pair.module" in r.stderr
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_demo_runs(tmp_path, capsys):
     import json
 
@@ -92,7 +93,8 @@ def test_demo_runs(tmp_path, capsys):
     text = capsys.readouterr().out
     # the demo ends with the diagnosis of its example record: the hidden crack found, located and sized
     report = json.loads((tmp_path / "demo" / "report.json").read_text())
-    assert (report["cause"], report["member"], report["tooth"]) == ("tooth_crack", "pinion", EXAMPLE_RECORD["crack_tooth"])
+    assert (report["cause"], report["member"], report["tooth"]) == ("tooth_crack", "pinion",
+                                                                    EXAMPLE_RECORD["crack_tooth"])
     assert abs(report["parameters"]["depth"] / EXAMPLE_RECORD["crack_depth"] - 1) < 0.2 and report["gain"] > 0
     assert (tmp_path / "demo" / "report.md").exists() and (tmp_path / "demo" / "report_spectrum.png").exists()
     assert "most likely cause" in text
@@ -132,7 +134,7 @@ def test_stiffness_with_faults_matches_the_api(tmp_path):
     code, out = run(tmp_path, CRACK)
     assert code == 0
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    pair = __import__("jgear").io.load_case(example_case_path()).pair
+    pair = __import__("jgear.case").case.load_case(example_case_path()).pair
     mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1.5e-3, math.radians(45)),
                                        RectangularPit("gear", 10, 3e-3, 1e-3, 5e-3, 2e-4, 0.01)))
     k = np.asarray(jax.jit(lambda m: m.revolution(64))(mesh)[1])
@@ -190,11 +192,13 @@ def test_simulate_csv_contract(tmp_path):
     code, out = simulate_run(tmp_path, CRACK, "--duration", "0.01", "--plot", str(tmp_path / "response.png"))
     assert code == 0
     assert (tmp_path / "response.png").stat().st_size > 1000
-    rows = list(csv.DictReader(out.open()))
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("# jgear acquisition") and "decimated" in lines[0]  # the filter applied is stated
+    rows = list(csv.DictReader(line for line in lines if not line.startswith("#")))
     assert len(rows) == 512
     for key in ("time", "pinion_y_acceleration", "dynamic_mesh_force", "dte"):
         assert key in rows[0]
-    assert float(rows[1]["time"]) == pytest.approx(1 / 51200)
+    assert float(rows[1]["time"]) - float(rows[0]["time"]) == pytest.approx(1 / 51200)
     force = np.array([float(r["dynamic_mesh_force"]) for r in rows])
     assert 0.3 * 925 < force.mean() < 1.7 * 925  # the mean mesh force is the load T/r_b1
 
@@ -206,7 +210,9 @@ def test_simulate_csv_contract(tmp_path):
         (GOOD, ("--duration", "0.01", "--sample-rate", "1000"), "--sample-rate: must be at least twice"),
         (GOOD.replace("mass = [0.22, 1.9]", "mass = [0.0, 1.9]"), ("--duration", "0.01"), "pair.mass"),
         (GOOD.replace("stiffness = 1.0e8", "stiffness = -1.0e8"), ("--duration", "0.01"), "support.stiffness"),
-        (GOOD.replace("damping = 1.0e3", "damping = 0.0"), ("--duration", "0.01"), "support.damping"),
+        (GOOD.replace("damping = 1.0e3", "damping = -1.0e3"), ("--duration", "0.01"), "support.damping: must be >= 0"),
+        (GOOD.replace("pinion_speed_rpm = 1500.0", "pinion_speed_rpm = 1e9"), ("--duration", "0.01"),
+         "operating.pinion_speed_rpm: 1e+09 rpm is a pitch-line speed"),
     ],
 )
 def test_simulate_bad_input(tmp_path, capsys, text, extra, message):
@@ -217,11 +223,11 @@ def test_simulate_bad_input(tmp_path, capsys, text, extra, message):
 
 
 def test_helical_case_runs_every_command_with_slices_and_bad_slices_exit_2(tmp_path, capsys):
-    """Issue #8 item 5: ``helix_angle_deg`` in the case file. The stiffness equals the API's sliced MeshStiffness
+    """``helix_angle_deg`` in the case file. The stiffness equals the API's sliced MeshStiffness
     (``[pair] slices``, default 20 for helical pairs); ``slices = 0`` exits 2 naming ``pair.slices``."""
     import jax
 
-    from jgear.io import load_case
+    from jgear.case import load_case
     from jgear.stiffness import MeshStiffness
 
     text = replace("helix_angle_deg = 0.0 ", "helix_angle_deg = 15.0\nslices = 6\n#")

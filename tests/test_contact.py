@@ -31,7 +31,7 @@ def test_share_load_matches_root_finder():
         g = rng.uniform(0.0, 20e-6, n)
         F = rng.uniform(10.0, 5000.0)
         sol = share_load(k, g, F)
-        phi = lambda d: np.sum(k * np.maximum(d - g, 0.0)) - F  # noqa: E731
+        phi = lambda d, k=k, g=g, F=F: np.sum(k * np.maximum(d - g, 0.0)) - F
         ref = brentq(phi, g[k > 0].min(), g.max() + F / k[k > 0].sum() + 1e-3, xtol=1e-20, rtol=1e-15)
         assert float(sol.approach) == pytest.approx(ref, rel=1e-9)
         loads = np.asarray(sol.loads)
@@ -50,7 +50,8 @@ def test_zero_error_equals_healthy_and_loads_balance(pair_23_84):
     c = contact(zero, theta)
     np.testing.assert_allclose(c.approach, F / k0, rtol=1e-12)  # δ = F / k
     np.testing.assert_allclose(c.tangent, k0, rtol=1e-12)
-    relief = MeshStiffness(pair_23_84, faults=(TipRelief("pinion", 10e-6, 1e-3), TipRelief("gear", 10e-6, 1e-3)), load=F)
+    relief = MeshStiffness(pair_23_84, faults=(TipRelief("pinion", 10e-6, 1e-3), TipRelief("gear", 10e-6, 1e-3)),
+                           load=F)
     c = contact(relief, theta)
     np.testing.assert_allclose(c.loads.sum(-1), F, rtol=1e-12)
     assert float(c.loads.min()) >= 0.0
@@ -101,7 +102,8 @@ def test_profile_error_softens_monotonically(pair_23_84, shape):
 
 def test_transmission_error_gradient_matches_finite_difference(pair_23_84):
     F = _load(pair_23_84)
-    mesh = MeshStiffness(pair_23_84, faults=(ProfileError("pinion", 4e-6, "tip"), TipRelief("gear", 6e-6, 1.2e-3)), load=F)
+    mesh = MeshStiffness(pair_23_84, faults=(ProfileError("pinion", 4e-6, "tip"), TipRelief("gear", 6e-6, 1.2e-3)),
+                         load=F)
     theta = jnp.linspace(-0.1, 0.1, 9)  # double and single contact around the pitch point
 
     @jax.jit

@@ -1,4 +1,4 @@
-"""``jgear diagnose`` (issue #7): the bad-input rules of the record (exit 2, one line naming the key or the file,
+"""``jgear diagnose``: the bad-input rules of the record (exit 2, one line naming the key or the file,
 nothing written), the record reader, and the report writers on a fake diagnosis. No simulation runs here: every
 bad input fails before the core is called, and the write path uses a stand-in ``diagnose``."""
 
@@ -9,12 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import jgear.discovery as discovery
+import jgear.discovery._files as diagnose_files_module
+from jgear.case import example_case_path, load_case
 from jgear.cli import main
 from jgear.discovery._record import Record, read_record
 from jgear.discovery._report import plot_diagnosis, report_json, report_markdown, summary_line
 from jgear.errors import CaseError, JGearError
-from jgear.io import example_case_path, load_case
 
 FS = 51200.0
 CHANNEL = "pinion_y_acceleration"
@@ -66,7 +66,7 @@ def replace_cell(k, col, value):
 
 
 BAD = [
-    # the issue's five
+    # the five required rules
     ("no_record", "", None, "record: missing table [record]"),
     ("nan", RECORD, dict(edit=replace_cell(1234, 1, "nan")), ["signal.csv", CHANNEL, "row 1234"]),
     ("rate", RECORD, dict(fs=25600.0), ["record.sample_rate", "51200 Hz", "25600 Hz"]),
@@ -268,7 +268,7 @@ def test_cli_writes_report_with_a_stand_in_diagnose(tmp_path, capsys, monkeypatc
         seen["record"] = record
         return fake_diagnosis()
 
-    monkeypatch.setattr(discovery, "diagnose", fake, raising=False)
+    monkeypatch.setattr(diagnose_files_module, "diagnose", fake, raising=False)
     case = write_case(tmp_path)
     write_signal(tmp_path / "signal.csv")
     code = main(["diagnose", str(case), "--out", str(tmp_path / "o" / "r.json"), "--report",
@@ -285,15 +285,16 @@ def test_cli_writes_report_with_a_stand_in_diagnose(tmp_path, capsys, monkeypatc
     def broken(case, record):
         raise JGearError("diagnose: the baseline solve failed")
 
-    monkeypatch.setattr(discovery, "diagnose", broken, raising=False)
+    monkeypatch.setattr(diagnose_files_module, "diagnose", broken, raising=False)
     before = set(tmp_path.rglob("*"))
     code = main(["diagnose", str(case), "--out", str(tmp_path / "p.json"), "--report", str(tmp_path / "p.md")])
     assert code == 2 and "baseline solve failed" in capsys.readouterr().err
     assert set(tmp_path.rglob("*")) == before
 
     bad = fake_diagnosis()
-    bad.spectra = {"pinion": {"order": "not numbers", "measured": [1.0]}}  # the figures fail after the JSON was staged: nothing stays behind
-    monkeypatch.setattr(discovery, "diagnose", lambda case, record: bad, raising=False)
+    # the figures fail after the JSON was staged: nothing stays behind
+    bad.spectra = {"pinion": {"order": "not numbers", "measured": [1.0]}}
+    monkeypatch.setattr(diagnose_files_module, "diagnose", lambda case, record: bad, raising=False)
     with pytest.raises(ValueError):
         main(["diagnose", str(case), "--out", str(tmp_path / "q" / "q.json"), "--report",
               str(tmp_path / "q" / "md" / "q.md")])

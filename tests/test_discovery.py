@@ -1,4 +1,4 @@
-"""Discovery (issue #7): the pieces of the search against independent answers.
+"""Discovery: the pieces of the search against independent answers.
 
 - the centre-distance modulation of the mesh is the table at zero and delays the engagement by the shift;
 - the measured features read a known periodic signal (amplitude, phase referred to t = 0, noise variance);
@@ -19,11 +19,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from jgear.case import example_case_path, load_case
 from jgear.discovery import AbstractCandidate, Settings, ToothCrack, measure
 from jgear.discovery._model import Data, build_simulator
 from jgear.discovery._record import Record
 from jgear.discovery._search import Problem
-from jgear.io import example_case_path, load_case
 
 RPM = 3300.0  # a fast operating point: short simulated revolutions
 FS = 51200.0
@@ -35,7 +35,7 @@ def _case(rpm=RPM, faults=()):
 
 
 def test_modulated_mesh_is_the_table_at_zero_and_delays_engagement():
-    from jgear.cli import build_mesh
+    from jgear.case import build_mesh
     from jgear.dynamics import ModulatedMesh
     from jgear.faults import FourierGearError
     from jgear.stiffness import tabulate
@@ -88,7 +88,7 @@ def test_measure_reads_a_known_periodic_signal():
 def _crack_record(depth=1.3e-3, tooth=2, duration=0.25, snr_db=30.0):
     """A record from jgear's own model (the test of the fit is about the optimiser, not about the model)."""
     from jgear import signals
-    from jgear.cli import build_mesh, build_model
+    from jgear.case import build_mesh, build_model
     from jgear.dynamics import simulate
 
     case = _case(faults=[{"kind": "crack", "member": "pinion", "tooth": tooth, "depth": depth}])
@@ -115,13 +115,15 @@ def crack_problem():
     return Problem(sim, Data.of(feat), [cand]), cand
 
 
+@pytest.mark.slow  # minutes of compilation: the second tier (pytest -m slow)
 def test_gradient_fit_matches_a_grid_search(crack_problem):
     prob, cand = crack_problem
     u, nu, loss, iters = prob.fit(cand, np.array([0.8]), np.zeros(2), 2, steps=12)
     assert iters <= 12 and u[0] * 1e-3 == pytest.approx(1.3e-3, rel=0.08)  # 30 dB noise, 0.25 s, other solver
     x = np.concatenate([u, nu])
     grid = u[0] + np.linspace(-0.06, 0.06, 7)
-    losses = [float(prob.residual(cand, np.concatenate([[d], nu]), 2) @ prob.residual(cand, np.concatenate([[d], nu]), 2))
+    losses = [float(prob.residual(cand, np.concatenate([[d], nu]), 2)
+                    @ prob.residual(cand, np.concatenate([[d], nu]), 2))
               for d in grid]
     j = int(np.argmin(losses))
     assert 0 < j < len(grid) - 1  # the grid's minimum is inside, around the fitted depth
@@ -159,4 +161,5 @@ def test_user_candidate(crack_problem):
     # only mesh harmonics, up to the start-up residue of the 0.02 s transient (e^-5 of the slowest mode)
     assert change[mesh].max() > 0 and change[~mesh].max() < 0.02 * change[mesh].max()
     u, nu, loss, _ = prob.fit(user, np.array([0.1, 0.1]), np.zeros(2), 0, steps=6)
-    assert np.all(np.isfinite(u)) and loss < float(prob.residual(user, np.zeros(4), 0) @ prob.residual(user, np.zeros(4), 0)) / prob.data.size
+    assert np.all(np.isfinite(u)) and loss < float(prob.residual(user, np.zeros(4), 0)
+                                                   @ prob.residual(user, np.zeros(4), 0)) / prob.data.size

@@ -1,11 +1,12 @@
-"""Hidden-effect cases (issue #7): records from the independent truth of tests/discovery_truth.py (its own stiffness
-discretisation, RK4 solver, anti-alias chain, perturbed nuisances, 20–35 dB noise) with one cause drawn at random
-from a seed; the diagnosis runs on the written case and record, without the answer, and must name the cause, its
+"""Hidden-effect cases of the discovery: records from the independent truth of tests/discovery_truth.py (its own
+stiffness discretisation, RK4 solver, anti-alias chain, perturbed nuisances, 20–35 dB noise) with one cause drawn at
+random from a seed; the diagnosis runs on the written case and record, without the answer, and must name the cause, its
 member and tooth, and size it.
 
 The default suite runs none of them (a diagnosis takes minutes; the demo's test diagnoses a hidden crack through
-``jgear diagnose``); ``JGEAR_HIDDEN_SMOKE=1`` runs a ``none`` case (seed 7: no cause may be named); ``JGEAR_HIDDEN_PER_CAUSE=3`` runs three per cause from
-seed 5000 on (never used while the method was built; the issue's acceptance set, about 25 minutes here), and
+``jgear diagnose``); ``JGEAR_HIDDEN_SMOKE=1`` runs a ``none`` case (seed 7: no cause may be named);
+``JGEAR_HIDDEN_PER_CAUSE=3`` runs three per cause from seed 5000 on (never used while the method was built; the
+acceptance set, about 25 minutes here), and
 ``benchmarks/discovery.py`` prints the same evaluation as a table with timings.
 """
 
@@ -20,7 +21,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import discovery_truth as truth_model  # noqa: E402
+import discovery_truth as truth_model
 
 PER_CAUSE = int(os.environ.get("JGEAR_HIDDEN_PER_CAUSE", "0"))
 SEED0 = 5000
@@ -39,10 +40,9 @@ def _diagnose(directory: Path, cause: str, seed: int, duration: float):
     import jax
     import jax.numpy as jnp
 
-    from jgear.cli import build_mesh, build_model
+    from jgear.case import build_mesh, build_model, load_case
     from jgear.discovery import diagnose
     from jgear.discovery._record import read_record
-    from jgear.io import load_case
 
     path, truth = truth_model.write_hidden_case(directory, cause, seed, duration=duration)
     case = load_case(path)
@@ -81,7 +81,8 @@ def test_hidden_effect_acceptance():
             assert r["report"]["member"] == r["truth"]["member"]
         if ok and r["truth"]["tooth"] is not None:
             assert r["report"]["tooth"] == r["truth"]["tooth"]
-    errors = [abs(r["report"]["parameters"][MAIN[r["truth"]["cause"]]] / r["truth"]["parameters"][MAIN[r["truth"]["cause"]]] - 1)
+    errors = [abs(r["report"]["parameters"][MAIN[r["truth"]["cause"]]]
+                  / r["truth"]["parameters"][MAIN[r["truth"]["cause"]]] - 1)
               for r, ok in zip(rows, correct) if ok and r["truth"]["cause"] != "none"]
     assert np.median(errors) <= 0.2
     assert all(r["report"]["gain"] > 0 for r in rows if r["report"]["cause"] != "none")

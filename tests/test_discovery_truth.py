@@ -6,10 +6,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import discovery_truth as dt
 import numpy as np
 import pytest
-
-import discovery_truth as dt
 
 DURATION = 0.1  # s: 5.5 pinion revolutions at 3300 rpm, 126.5 mesh periods, 5120 samples at 51.2 kHz
 FS = 51200.0
@@ -88,9 +87,8 @@ def test_agrees_with_jgear_at_the_mesh_harmonics(runs):
     jgear.cli.build_model at the same operating point within 0.5 % (measured: ≤ 0.18 % on all ten, 2.7–682 m/s²)."""
     import equinox as eqx
 
-    from jgear.cli import build_mesh, build_model
+    from jgear.case import build_mesh, build_model, example_case_path, load_case
     from jgear.dynamics import simulate
-    from jgear.io import example_case_path, load_case
 
     case = dataclasses.replace(load_case(example_case_path()), operating=dict(dt.OPERATING))
     model = build_model(case, *build_mesh(case))
@@ -126,7 +124,7 @@ def test_backlash_needs_separation(runs):
 
 
 def test_hidden_case_noise_and_seed(tmp_path, runs):
-    from jgear.io import load_case
+    from jgear.case import load_case
 
     path, truth = dt.write_hidden_case(tmp_path, "tooth_crack", SEED, duration=DURATION, sample_rate=FS)
     assert truth == dt.draw_truth("tooth_crack", SEED) and truth != dt.draw_truth("tooth_crack", SEED + 1)

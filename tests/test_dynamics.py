@@ -1,4 +1,4 @@
-"""Dynamic models (issue #4, first part): reference systems with known answers, the 6-DOF pair, the simulate command."""
+"""Dynamic models: reference systems with known answers, the 6-DOF pair, the simulate command."""
 
 import math
 
@@ -12,13 +12,13 @@ import pytest
 from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, TorsionalPair, backlash, simulate
 from jgear.stiffness import MeshStiffness, tabulate
 
-I = (4.86e-5, 3.51e-3)
+J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
 SPEED = 1500 * 2 * math.pi / 60
 
 
 def _torsional(stiffness, pair_23_84, damping_ratio=0.0, half_backlash=0.0, load=925.0):
     mesh = MeshInterface(stiffness, 84 / 23, half_backlash)
-    return TorsionalPair(mesh, I, pair_23_84.base_radius, load, SPEED, damping_ratio, 23)
+    return TorsionalPair(mesh, J, pair_23_84.base_radius, load, SPEED, damping_ratio, 23)
 
 
 def test_backlash_function():
@@ -45,7 +45,8 @@ def test_a_pair_with_a_gap_beyond_the_approach_carries_no_load(pair_23_84):
         expected = (k * np.clip(delta - gap, 0.0, None)).sum((-1, -2))
         np.testing.assert_allclose(f, expected, rtol=1e-12, atol=1e-9 * expected.max())
         assert f.min() >= 0.0
-    lo, hi = (np.asarray(iface.force(theta, jnp.full(theta.shape, d), jnp.zeros(theta.shape), 0.0)) for d in (0.0, 1e-12))
+    lo, hi = (np.asarray(iface.force(theta, jnp.full(theta.shape, d), jnp.zeros(theta.shape), 0.0))
+              for d in (0.0, 1e-12))
     assert np.all(hi - lo <= k.sum((-1, -2)) * 1e-12 * (1 + 1e-9))  # no jump at first contact
 
 
@@ -70,17 +71,18 @@ def test_damped_constant_stiffness_matches_closed_form(pair_23_84):
     t = np.asarray(r.time)
     w = math.sqrt(k / float(model.equivalent_mass))
     wd = w * math.sqrt(1 - zeta**2)
-    x_ref = float(model.load) / k * (1 - np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)))
+    x_ref = float(model.load) / k * (1 - np.exp(-zeta * w * t)
+                                     * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)))
     np.testing.assert_allclose(r.channels["dte"], x_ref, atol=1e-6 * float(model.load) / k)
 
 
 def test_quasi_static_dte_is_load_over_stiffness(pair_23_84):
-    """At low speed the DTE follows F / k(θ): its mean is F·mean(1/k) (within 1 %). The issue's "load / mean
+    """At low speed the DTE follows F / k(θ): its mean is F·mean(1/k) (within 1 %). The simpler estimate "load / mean
     stiffness" differs from it by Jensen's inequality (about 7 % for this pair), so both are reported."""
     table = tabulate(MeshStiffness(pair_23_84))
     mesh = MeshInterface(table, 84 / 23)
     rpm = 30.0
-    model = BendingTorsionPair(mesh, (0.22, 1.9), I, pair_23_84.base_radius, 1e8, 1e3, 925.0, rpm * 2 * math.pi / 60,
+    model = BendingTorsionPair(mesh, (0.22, 1.9), J, pair_23_84.base_radius, 1e8, 1e3, 925.0, rpm * 2 * math.pi / 60,
                                0.1, 0.0, 23)
     periods = 6
     duration = periods / float(model.mesh_frequency)
@@ -97,7 +99,7 @@ def test_quasi_static_dte_is_load_over_stiffness(pair_23_84):
 
 def test_six_dof_starts_in_equilibrium_and_is_jittable(pair_23_84):
     mesh = MeshInterface(ConstantStiffness(4e8), 84 / 23)
-    model = BendingTorsionPair(mesh, (0.22, 1.9), I, pair_23_84.base_radius, [[1e8, 2e7], [1e7, 1.2e8]], 1e3, 925.0,
+    model = BendingTorsionPair(mesh, (0.22, 1.9), J, pair_23_84.base_radius, [[1e8, 2e7], [1e7, 1.2e8]], 1e3, 925.0,
                                SPEED, 0.05, 0.0, 23)
     y0 = model.initial_state()
     np.testing.assert_allclose(eqx.filter_jit(lambda m, y: m(0.0, y))(model, y0), 0.0, atol=1e-6)
@@ -119,7 +121,7 @@ def test_eigenfrequencies_match_the_impulse_response(pair_23_84):
     from jgear.dynamics import natural_frequencies
 
     mesh = MeshInterface(ConstantStiffness(4e8), 84 / 23)
-    model = BendingTorsionPair(mesh, (0.22, 1.9), I, pair_23_84.base_radius, [1e8, 1.3e8], 1e2, 925.0, SPEED,
+    model = BendingTorsionPair(mesh, (0.22, 1.9), J, pair_23_84.base_radius, [1e8, 1.3e8], 1e2, 925.0, SPEED,
                                0.002, 0.0, 23)
     modes = natural_frequencies(model)
     assert modes.frequencies.size == 5  # 6 DOF minus the rigid rotation
@@ -143,7 +145,7 @@ def _cracked_model(pair, depth, support_damping=1e3):
     from jgear.faults import RootCrack
 
     mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 0, depth),))
-    return BendingTorsionPair(MeshInterface(tabulate(mesh), 84 / 23), (0.22, 1.9), I, pair.base_radius, 1e8,
+    return BendingTorsionPair(MeshInterface(tabulate(mesh), 84 / 23), (0.22, 1.9), J, pair.base_radius, 1e8,
                               support_damping, 925.0, SPEED, 0.05, 0.0, 23)
 
 
@@ -158,7 +160,7 @@ def test_crack_adds_sidebands_at_the_pinion_speed(pair_23_84):
         model = _cracked_model(pair_23_84, depth)
         r = eqx.filter_jit(lambda m: simulate(m, duration, fs, transient=0.02))(model)
         f, X = _spectrum(r.channels["dte"], fs, window=False)  # whole revolutions: every order on a bin
-        at = lambda freq: X[np.argmin(np.abs(f - freq))]  # noqa: E731
+        at = lambda freq, f=f, X=X: X[np.argmin(np.abs(f - freq))]
         fm = 23 * f_p
         levels[depth] = (max(at(n * fm) for n in (1, 2, 3)),
                          max(at(n * fm + s * f_p) for n in (1, 2, 3) for s in (-1, 1)))
@@ -167,6 +169,7 @@ def test_crack_adds_sidebands_at_the_pinion_speed(pair_23_84):
     assert side1 > 5e-3 * mesh1 and side1 > 10 * side0
 
 
+@pytest.mark.slow  # minutes of compilation: the second tier (pytest -m slow)
 def test_batch_equals_loop_and_gradient_matches_finite_differences(pair_23_84):
     depths = jnp.array([0.0, 1e-3, 2e-3])
     base = _cracked_model(pair_23_84, 1e-3)

@@ -1,4 +1,4 @@
-"""Issue #5's differentiable-layer example (its own file: pytest-xdist schedules per file, and this is one of the
+"""The differentiable-layer example (its own file: pytest-xdist schedules per file, and this is one of the
 longest)."""
 
 from pathlib import Path
@@ -8,8 +8,9 @@ import pytest
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_crack_depth_is_recovered_through_the_differentiable_chain():
-    """Issue #5: jgear as a differentiable layer. The back-propagated derivative of the sideband misfit matches a
+    """jgear as a differentiable layer. The back-propagated derivative of the sideband misfit matches a
     central difference, and Levenberg–Marquardt through the solver recovers a 1.7 mm crack from a 30 dB record
     (0.2 s at 3600 rpm, oversampling 4, here; the example runs 0.3 s at 3000 rpm)."""
     import sys

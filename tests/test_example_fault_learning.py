@@ -1,12 +1,16 @@
-"""Issue #5's database example (its own file: pytest-xdist schedules per file, and this is one of the longest)."""
+"""The fault-database learning example (its own file: pytest-xdist schedules per file, and this is one of the
+longest)."""
 
 from pathlib import Path
+
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_fault_learning_names_the_kind_and_regresses_the_severity_on_held_out_severities(tmp_path):
-    """Issue #5: the database example at reduced size (16 Latin-hypercube cases per kind, oversampling 4): the
+    """The database example at reduced size (16 Latin-hypercube cases per kind, oversampling 4): the
     classifier names healthy / crack / pitting / tip profile error on held-out severity bands and the crack depth
     regression has R² ≥ 0.9. The full-size run (48 per kind, ``python examples/fault_learning.py``) is in the note."""
     import sys

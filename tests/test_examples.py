@@ -3,6 +3,8 @@
 import runpy
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
@@ -33,9 +35,11 @@ def test_docs_crack_table_is_current():
     assert crack_table() in docs
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_dynamics_findings_of_the_seeds_hold():
-    """Seeds 000/001/002/003: crack → sidebands and impulses, pitting milder, profile errors → larger mesh harmonics
-    (every tooth) and sidebands (one tooth), on one revolution of the 6-DOF pair (the example runs four)."""
+    """The papers' findings (docs/references.md): crack → sidebands and impulses, pitting milder, profile errors →
+    larger mesh harmonics (every tooth) and sidebands (one tooth), on one revolution of the 6-DOF pair (the example runs
+    four)."""
     import sys
 
     sys.path.insert(0, str(EXAMPLES))

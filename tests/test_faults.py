@@ -8,11 +8,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from reference_fault_quad import tooth_compliance_ref
 
 from jgear.faults import EllipsoidPit, IrregularPit, RectangularPit, RootCrack, ToothGeometry
 from jgear.stiffness import MeshStiffness, severity_sweep
-
-from reference_fault_quad import tooth_compliance_ref
 
 rev = eqx.filter_jit(lambda m: m.revolution(64))
 call = eqx.filter_jit(lambda m, t: m(t))
@@ -112,11 +111,12 @@ def test_reduction_confined_to_the_faulty_teeth(pair_23_84):
     assert np.all(np.asarray(k) <= np.asarray(k0) * (1 + 1e-14))
 
 
+@pytest.mark.slow  # minutes of compilation: the second tier (pytest -m slow)
 def test_revolution_equals_direct_evaluation_and_turns(pair_23_84):
     p = pair_23_84
     mesh = MeshStiffness(p, faults=(RootCrack("pinion", 3, 2.5e-3), _pit("gear", 50), _pit("pinion", 7)))
     for turn in (0, 2):
-        theta, k, _ = eqx.filter_jit(lambda m: m.revolution(64, turn))(mesh)
+        theta, k, _ = eqx.filter_jit(lambda m, turn=turn: m.revolution(64, turn))(mesh)
         np.testing.assert_allclose(k, call(mesh, theta), rtol=1e-13)
     # gear tooth 50 meets at pinion angle 2π·50/23, in the third pinion revolution only
     k0 = rev(MeshStiffness(p))[1]
@@ -194,6 +194,7 @@ def test_crack_past_the_centre_line_is_continuous_and_bounded(pair_23_84):
         MeshStiffness(p, faults=(RootCrack("pinion", 0, 2.01 * q_centre),))
 
 
+@pytest.mark.slow  # minutes of compilation: the second tier (pytest -m slow)
 def test_mean_is_exact_integral_of_the_faulty_curve(pair_23_84):
     p = pair_23_84
     pinion = MeshStiffness(p, faults=(RootCrack("pinion", 3, 1.5e-3), EllipsoidPit(
@@ -307,7 +308,7 @@ def test_geometry_gradients_with_a_crack_are_finite_and_right(pair_23_84):
     m0, a0 = 2e-3, math.radians(20)
     g = jax.jit(jax.grad(mean_k, argnums=(0, 1)))(m0, a0)
     f = jax.jit(mean_k)
-    for i, (x, h) in enumerate(((m0, 1e-9), (a0, 1e-6))):
+    for i, h in enumerate((1e-9, 1e-6)):  # steps in the module and the pressure angle
         args_up = [m0, a0]
         args_dn = [m0, a0]
         args_up[i] += h

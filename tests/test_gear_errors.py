@@ -1,4 +1,4 @@
-"""Gear errors as Fourier series of the gear angle (seed 004)."""
+"""Gear errors as Fourier series of the gear angle (Lees, Friswell & Litak 2011)."""
 
 import math
 
@@ -43,7 +43,7 @@ def test_eccentricity_mesh_harmonic_and_derivative():
 
 
 def test_lees_tooth_phase_amplitudes_round_trip():
-    """α in rad of tooth phase → m along the line of action: a = α r_b / N (seed 004's boiler-feed-pump example)."""
+    """α in rad of tooth phase → m along the line of action: a = α r_b / N (Lees et al.'s boiler-feed-pump example)."""
     rb, z = 0.05, 40
     alphas = [0.01, 0.001]
     err = FourierGearError.from_tooth_phase("gear", (1, z), alphas, [0.0, 0.0], rb, z)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from jgear import GearPair, GeometryError, SainsotRangeWarning
-from jgear.geometry import fillet_profile, involute, inverse_involute, tooth_profile
 from jgear.geometry import _pair as pair_module
+from jgear.geometry import fillet_profile, inverse_involute, involute, tooth_profile
 
 
 def helical(z=(34, 52), mn=2e-3, b=12e-3, an=20.0, beta=15.0):
@@ -20,7 +20,8 @@ def test_spur_contact_ratio_23_84(pair_23_84):
     assert round(float(pair_23_84.transverse_contact_ratio), 3) == 1.712
 
 
-# Seed 001 Table 1/2 and the numbers (ε_γ to 4 decimals; ε_α, ε_β of the base case).
+# The pitted-helical-gear paper's Table 1/2 pair and its stated contact ratio (ε_γ to 4 decimals; ε_α, ε_β of the base
+# case).
 @pytest.mark.parametrize(
     "kwargs, eps",
     [
@@ -98,7 +99,8 @@ def test_root_angle_is_not_mas_closed_form():
 
 
 def bad(**kw):
-    base = dict(teeth=(23, 84), module=2e-3, pressure_angle=math.radians(20), face_width=0.02, bore_radius=(0.008, 0.03))
+    base = dict(teeth=(23, 84), module=2e-3, pressure_angle=math.radians(20), face_width=0.02,
+                bore_radius=(0.008, 0.03))
     base.update(kw)
     return base
 

@@ -1,8 +1,8 @@
-"""Helical mesh stiffness (seed 001 §1–§3): slicing, contact-line length, load-dependent Hertz contact, foundation
-coupling, pits on helical teeth, compound gear–shaft stiffness, bad input.
+"""Helical mesh stiffness (the pitted-helical-gear paper, docs/references.md): slicing, contact-line length,
+load-dependent Hertz contact, foundation coupling, pits on helical teeth, compound gear–shaft stiffness, bad input.
 
 References: closed forms (contact-line length, compound stiffness, linear load sharing), the β = 0 spur case of the
-same code, central finite differences, and seed 001's published trends (Table 2) and contact ratio. The whole file
+same code, central finite differences, and the paper's published trends (Table 2) and contact ratio. The whole file
 jits a handful of functions once each and uses small node and slice counts (it must run in well under a minute).
 """
 
@@ -33,12 +33,14 @@ from jgear.stiffness import (
 )
 from jgear.stiffness._helical import slice_stiffness
 
-TORQUE = 100.0  # N·m, seed 001 Table 1
+TORQUE = 100.0  # N·m, the paper's Table 1
 
 
 def seed_pair(mn=2e-3, beta=15.0, b=12e-3, an=20.0, rint=15e-3):
-    """Seed 001 Table 1: 34/52, E 200 GPa, ν 0.3, inner radius 15 mm (angles in degrees; traced values allowed)."""
-    return GearPair((34, 52), mn, jnp.radians(an), b, jnp.radians(beta), young=2e11, bore_radius=jnp.stack([rint, rint]) if not isinstance(rint, float) else rint)
+    """The pitted-helical-gear paper's Table 1: 34/52, E 200 GPa, ν 0.3, inner radius 15 mm (angles in degrees; traced
+    values allowed)."""
+    return GearPair((34, 52), mn, jnp.radians(an), b, jnp.radians(beta), young=2e11,
+                    bore_radius=jnp.stack([rint, rint]) if not isinstance(rint, float) else rint)
 
 
 call = eqx.filter_jit(lambda m, t: m(t))  # one compilation per mesh structure (slices, options, fault types)
@@ -130,8 +132,9 @@ def test_load_dependent_hertz_formula_and_units():
     k = float(load_dependent_hertz_stiffness(2e11, 0.012, 3000.0))
     assert k == pytest.approx((2e11) ** 0.9 * 0.012**0.8 * 3000.0**0.1 / 1.275, rel=1e-14)
     assert float(load_dependent_hertz_stiffness(4e11, 0.012, 3000.0)) / k == pytest.approx(2**0.9, rel=1e-13)
-    # much softer than the load-independent π E L / 4(1 − ν²) at the seed's load (documented ratio 0.36)
-    ratio = float(load_dependent_hertz_stiffness(2e11, 0.012, TORQUE / 0.032939)) * float(hertz_compliance(2e11, 0.3, 0.012))
+    # much softer than the load-independent π E L / 4(1 − ν²) at the paper's load (documented ratio 0.36)
+    ratio = (float(load_dependent_hertz_stiffness(2e11, 0.012, TORQUE / 0.032939))
+             * float(hertz_compliance(2e11, 0.3, 0.012)))
     assert ratio == pytest.approx(0.364, abs=2e-3)
 
 
@@ -186,7 +189,7 @@ def test_helical_options_on_the_seed_pair():
     np.testing.assert_allclose(call(tabulate(mesh, 65), theta), coupled, rtol=1e-5)
 
 
-# ---- seed 001 Table 2 trends ------------------------------------------------------------------------------------
+# ---- the paper's Table 2 trends ---------------------------------------------------------------------------------
 def _stats(mn, beta, b, an, rint, per_pitch=32):
     p = GearPair((34, 52), mn, jnp.radians(an), b, jnp.radians(beta), young=2e11, bore_radius=jnp.stack([rint, rint]))
     mesh = MeshStiffness(p, n_slices=12, max_pairs=4, hertz="load", load=TORQUE / p.base_radius[0])
@@ -212,9 +215,9 @@ def table2():
 
 
 def test_table2_trends(table2):
-    single, mean, peak = (lambda k, j: table2[k][:, j]), None, None
-    inc = lambda x: np.all(np.diff(x) > 0)  # noqa: E731
-    dec = lambda x: np.all(np.diff(x) < 0)  # noqa: E731
+    single = lambda k, j: table2[k][:, j]
+    inc = lambda x: np.all(np.diff(x) > 0)
+    dec = lambda x: np.all(np.diff(x) < 0)
     # module ↑: single-tooth and total ↓
     assert dec(single("mn", 0)) and dec(single("mn", 1))
     # helix angle ↑: single-tooth ↓ slightly (< 1 % per 5°), total nearly unchanged (< 4 % per 5°)
@@ -243,7 +246,7 @@ def test_seed_special_ellipsoid_pits():
     start, end = (float(v) for v in p.contact_window)
     theta = np.linspace(start, end + 12e-3 * math.tan(float(p.base_helix_angle)) / float(p.base_radius[0]), 64)
     kmin = [float(call(MeshStiffness(p, n_slices=N_SLICES), theta).min())]
-    for length in (4e-3, 8e-3):  # seed's "length" along the contact line = jgear's width; the pit spans the flank
+    for length in (4e-3, 8e-3):  # the paper's "length" along the contact line = jgear's width; the pit spans the flank
         pit = EllipsoidPit("pinion", 0, mid, 6e-3, span, length, 0.3e-3)
         kmin.append(float(call(MeshStiffness(p, n_slices=N_SLICES, faults=(pit,)), theta).min()))
     assert kmin[0] > kmin[1] > kmin[2]
@@ -255,10 +258,13 @@ def test_general_and_irregular_pits_and_pit_outside_face():
     sap, tip = _active(p)
     mid = 0.5 * (sap + tip)
     healthy = MeshStiffness(p, n_slices=N_SLICES)
-    general = MeshStiffness(p, n_slices=N_SLICES, faults=(EllipsoidPit("pinion", 0, mid, 6e-3, 2.5e-3, 4e-3, 0.2e-3, math.radians(10)),))
+    general = MeshStiffness(p, n_slices=N_SLICES,
+                            faults=(EllipsoidPit("pinion", 0, mid, 6e-3, 2.5e-3, 4e-3, 0.2e-3, math.radians(10)),))
     # irregular boundary: z = a(u), b(u) polynomials (m) from u = sap to u = tip − 0.3 mm, constant depth
     u0, u1 = sap + 0.2e-3, tip - 0.3e-3
-    irregular = MeshStiffness(p, n_slices=N_SLICES, faults=(IrregularPit("pinion", 0, [0.5, 4.1e-3 - 0.5 * u0], [-0.3, 8e-3 + 0.3 * u0], 0.2e-3, u0, u1),))
+    irregular = MeshStiffness(p, n_slices=N_SLICES,
+                              faults=(IrregularPit("pinion", 0, [0.5, 4.1e-3 - 0.5 * u0], [-0.3, 8e-3 + 0.3 * u0],
+                                                   0.2e-3, u0, u1),))
     k0, kg, ki = (float(mean16(m)) for m in (healthy, general, irregular))
     assert kg < k0 and ki < k0
     with pytest.raises(CaseError, match=r"fault.width: .* must lie in \[0, 0.012\] m"):
@@ -285,7 +291,7 @@ def test_gradients_match_central_differences():
         assert abs(fd) > 0
 
 
-# ---- compound gear–shaft stiffness (seed 001 §3, Tables 4–5) ---------------------------------------------------------------
+# ---- compound gear–shaft stiffness (the paper's Tables 4–5) ----------------------------------------------------
 def compound_pair(z, mn):
     return GearPair(z, mn, math.radians(20), 45e-3, young=2e11, bore_radius=(25e-3, 30e-3))
 
@@ -307,7 +313,7 @@ def test_compound_stiffness_tables_4_5():
         totals.append(k)
     # both pairs have a 100 mm pinion pitch diameter (same r_b1); the values are listed in docs/helical.md
     assert totals[0] == pytest.approx(totals[1], rel=0.05)
-    # the lever–laser relations: T = F L, θ = atan(ΔL/L) ≈ ΔL/L, seed's θ_total and the mesh-including variant
+    # the lever–laser relations: T = F L, θ = atan(ΔL/L) ≈ ΔL/L, the paper's θ_total and the mesh-including variant
     assert float(lever_torque(200.0, 0.5)) == 100.0
     assert float(laser_angle(1e-3, 2.0)) == pytest.approx(5e-4, rel=1e-7)
     th, k = measured_compound_stiffness(100.0, 4e-4, 1e-4, 5e-5, 0.0, 1.5)

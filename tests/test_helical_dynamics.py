@@ -1,4 +1,5 @@
-"""The 13-DOF helical gear system with housing and mixed-EHL friction (issue #8 item 4, seed 001 §4).
+"""The 13-DOF helical gear system with housing and mixed-EHL friction (the pitted-helical-gear
+paper's model, docs/references.md).
 
 One batch of three cases is simulated once (jit and vmap, Tsit5 on the jump-aligned grid, 10 ms transient + 40 ms =
 four pinion revolutions at 51.2 kHz): healthy (a pit of zero depth: bit for bit the healthy mesh) and special
@@ -20,10 +21,10 @@ from jgear.dynamics import (
     MeshInterface,
     MixedEHLFriction,
     aligned_grid,
+    helical_example_pair,
+    helical_example_system,
     hertz_line_pressure,
     linearised,
-    seed001_pair,
-    seed001_system,
     simulate,
     xu_kahraman,
 )
@@ -33,7 +34,7 @@ from jgear.stiffness import MeshStiffness, tabulate
 
 FS, DURATION, TRANSIENT = 51200.0, 0.04, 0.01
 SLICES = 8
-LENGTHS = (0.0, 4e-3, 8e-3)  # pit extent along the contact line (seed 001's "pitting length"); 0: healthy
+LENGTHS = (0.0, 4e-3, 8e-3)  # pit extent along the contact line (the paper's "pitting length"); 0: healthy
 
 
 def _pit(length):
@@ -44,22 +45,25 @@ def _pit(length):
 
 @pytest.fixture(scope="module")
 def batch():
-    pair = seed001_pair()
+    pair = helical_example_pair()
     meshes = [MeshStiffness(pair, n_slices=SLICES, faults=(_pit(L),)) for L in LENGTHS]
     stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *meshes)
     tables = eqx.filter_jit(eqx.filter_vmap(lambda m: tabulate(m, 33)))(stacked)
-    models = [seed001_system(table=jax.tree_util.tree_map(lambda x: x[i], tables), pair=pair) for i in range(3)]
+    models = [helical_example_system(table=jax.tree_util.tree_map(lambda x, i=i: x[i], tables), pair=pair)
+              for i in range(3)]
     model = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *models)
     n = int(round(DURATION * FS))
     ts = TRANSIENT + np.arange(n) / FS
     grid = aligned_grid(ts, FS, 2, models[0].jump_times(TRANSIENT + n / FS))
-    run = eqx.filter_jit(eqx.filter_vmap(lambda m: simulate(m, DURATION, FS, TRANSIENT, solver=diffrax.Tsit5(), grid=grid)))
+    run = eqx.filter_jit(eqx.filter_vmap(
+        lambda m: simulate(m, DURATION, FS, TRANSIENT, solver=diffrax.Tsit5(), grid=grid)))
     r = run(model)
     return models, {k: np.asarray(v) for k, v in r.channels.items()}, np.asarray(r.time[0])
 
 
 def test_xu_kahraman_against_hand_value():
-    """formulas.md §8 written out by hand with math (P_h in GPa), and its plausibility table (rounded to 1e-4)."""
+    """The Xu–Kahraman law (Xu, Kahraman, Anderson & Maddock 2007) written out by hand with math (P_h in GPa), and its
+    plausibility table (rounded to 1e-4)."""
     b = (-8.916465, 1.03303, 1.036077, -0.354068, 2.812084, -0.100601, 0.752755, -0.390958, 0.620305)
     sr, ph, ve, nu, s, r = 0.5, 1.0, 10.0, 10.0, 0.3, 0.02
     x = sr * ph * math.log10(nu)
@@ -83,11 +87,11 @@ def test_hertz_pressure_is_classical_line_contact():
 
 
 def test_mesh_frequency_and_static_force():
-    model = seed001_system(table=ConstantStiffness(2.4e8))
-    assert float(model.mesh_frequency) == pytest.approx(3400.0, rel=1e-12)  # n z₁ / 60, not seed 001's "340 Hz"
+    model = helical_example_system(table=ConstantStiffness(2.4e8))
+    assert float(model.mesh_frequency) == pytest.approx(3400.0, rel=1e-12)  # n z₁ / 60, not the paper's "340 Hz"
     rb = float(model.pair.base_radius[0])
     assert float(model.static_force) == pytest.approx(100.0 / rb, rel=1e-12)
-    assert float(model.static_force) == pytest.approx(3036.0, abs=1.0)  # not seed 001's 54,647 N
+    assert float(model.static_force) == pytest.approx(3036.0, abs=1.0)  # not the paper's 54,647 N
 
 
 def _hand_matrices(model, k_mesh):
@@ -127,7 +131,7 @@ def test_linearised_eigenvalues_match_hand_assembled_matrices():
     """Independent check of the equations: eigenvalues of the autodiff-linearised vector field at the mean stiffness
     against [[0, I], [−M⁻¹K, −M⁻¹C]] from hand-assembled M, C, K."""
     k = 2.4e8
-    model = seed001_system(table=ConstantStiffness(k))
+    model = helical_example_system(table=ConstantStiffness(k))
     assert model.friction is None
     a, _ = eqx.filter_jit(linearised)(model)
     M, C, K = _hand_matrices(model, k)
@@ -244,7 +248,7 @@ def test_friction_rises_in_pitted_region(batch):
 
 
 def test_bad_input_names_the_parameter():
-    pair = seed001_pair()
+    pair = helical_example_pair()
     table = ConstantStiffness(2e8)
     args = dict(mesh=MeshInterface(table, 52 / 34), pair=pair, inertia=(0.02, 2e-4, 1e-3, 0.05), mass=(0.3, 0.8, 10.0),
                 coupling_stiffness=1e5, coupling_damping=1.0, bearing_stiffness=1e8, bearing_damping=1e3,

@@ -1,6 +1,6 @@
-"""Seed 001's helical system with 6 slices: pit edges on slice boundaries (regression).
+"""The helical example system with 6 slices: pit edges on slice boundaries (regression).
 
-With 6 slices of the 12 mm face the boundaries sit at 4, 6 and 8 mm, on the edges of the seed's pits (centred at
+With 6 slices of the 12 mm face the boundaries sit at 4, 6 and 8 mm, on the edges of the paper's pits (centred at
 6 mm, 4 and 8 mm across the face), so a pit covers a slice up to rounding. The stiffness counted such a slice as
 touching with a 1-ulp contact width (4.3e-19 m, k = 7.5e-8 N/m) while the friction recomputed the width as exactly 0
 and divided the slice load by it (Hertz pressure inf, μ NaN): the vmapped batch of tests/test_helical_dynamics.py
@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear.dynamics import aligned_grid, seed001_pair, seed001_system
+from jgear.dynamics import aligned_grid, helical_example_pair, helical_example_system
 from jgear.dynamics._fixed_grid import solve_on_grid
 from jgear.dynamics._mesh_interface import prepare
 from jgear.faults import EllipsoidPit
@@ -35,11 +35,12 @@ def _pit(length):
 @pytest.fixture(scope="module")
 def models():
     """The three cases of test_helical_dynamics.py's batch with 6 slices, tabulated under vmap as there."""
-    pair = seed001_pair()
+    pair = helical_example_pair()
     meshes = [MeshStiffness(pair, n_slices=SLICES, faults=(_pit(L),)) for L in LENGTHS]
     stacked = jax.tree_util.tree_map(lambda *x: jnp.stack(x), *meshes)
     tables = eqx.filter_jit(eqx.filter_vmap(lambda m: tabulate(m, 33)))(stacked)
-    return [prepare(seed001_system(table=jax.tree_util.tree_map(lambda x: x[i], tables), pair=pair)) for i in range(3)]
+    return [prepare(helical_example_system(table=jax.tree_util.tree_map(lambda x, i=i: x[i], tables), pair=pair))
+            for i in range(3)]
 
 
 def test_rounding_level_width_is_no_contact():

@@ -22,7 +22,7 @@ def test_iso_tr_6336_30_example():
     assert float(p.transverse_contact_ratio) == pytest.approx(1.5491, rel=2e-3)
 
 
-# Energy-method mean against ISO c_γα·b (±20 %, issue #2); values reported in README.
+# Energy-method mean against ISO c_γα·b (±20 %); values reported in README.
 @pytest.mark.parametrize("teeth, m", [((23, 84), 2e-3), ((30, 60), 3e-3), ((20, 40), 3e-3), ((50, 50), 2e-3)])
 def test_energy_mean_within_20_percent_of_iso(teeth, m):
     p = GearPair(teeth, m, math.radians(20), 0.02)
@@ -30,7 +30,7 @@ def test_energy_mean_within_20_percent_of_iso(teeth, m):
     assert 0.8 <= ratio <= 1.2, ratio
 
 
-# ROSS (ross-rotordynamics GearElementTVMS/Mesh) means quoted in issue #2: 3.88e8 (23/84 m2 b20) and
+# ROSS (ross-rotordynamics GearElementTVMS/Mesh) means: 3.88e8 (23/84 m2 b20) and
 # 3.92e8 N/m (30/60 m3 b20); the benchmark recomputes ROSS live. Differences: ROSS integrates the trochoid fillet
 # instead of the constant-thickness root segment, uses the radial u_f and Ma's θ_f (see README).
 @pytest.mark.parametrize("teeth, m, ross_mean", [((23, 84), 2e-3, 3.88e8), ((30, 60), 3e-3, 3.92e8)])

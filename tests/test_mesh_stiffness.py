@@ -8,7 +8,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear import GearPair
 from jgear.stiffness import MeshStiffness, tabulate
 
 
@@ -61,7 +60,8 @@ def test_slicing_with_zero_helix_equals_spur(pair_23_84):
     np.testing.assert_allclose(sliced, spur, rtol=1e-12)
 
 
-@pytest.mark.parametrize("name, value", [("young", 2.06e11), ("face_width", 0.02), ("module", 2e-3), ("bore_radius", 1.0)])
+@pytest.mark.parametrize("name, value",
+                         [("young", 2.06e11), ("face_width", 0.02), ("module", 2e-3), ("bore_radius", 1.0)])
 def test_gradients_match_central_differences(pair_23_84, name, value):
     def stats(v):
         mesh = MeshStiffness(_with(pair_23_84, name, v))

@@ -1,5 +1,5 @@
-"""Periodic steady states (seed 003): shooting and Floquet multipliers against closed forms and long transients,
-Poincaré sections, and the jump / hysteresis of the backlash nonlinearity in speed sweeps."""
+"""Periodic steady states (the torsional pair with backlash): shooting and Floquet multipliers against closed forms and
+long transients, Poincaré sections, and the jump / hysteresis of the backlash nonlinearity in speed sweeps."""
 
 import math
 
@@ -15,9 +15,9 @@ from jgear.dynamics import ConstantStiffness, MeshInterface, TorsionalPair, simu
 from jgear.dynamics._periodic import orbit_response, periodic_orbit, poincare_section, speed_sweep, state_scale
 from jgear.errors import JGearError
 from jgear.faults import mesh_harmonic
-from jgear.stiffness import MeshStiffness, tabulate
+from jgear.stiffness import AbstractMeshStiffness, MeshStiffness, tabulate
 
-I = (4.86e-5, 3.51e-3)
+J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
 K = 4e8  # N/m, constant-stiffness reference
 LOAD = 925.0
 TE_AMPLITUDE, TE_PHASE = 2e-6, 0.7  # m, rad: e(θ) = a cos(23θ + β)
@@ -26,7 +26,7 @@ TE_AMPLITUDE, TE_PHASE = 2e-6, 0.7  # m, rad: e(θ) = a cos(23θ + β)
 def _linear_te_model(base_radius, speed, damping_ratio=0.05):
     """Constant stiffness K, no backlash, harmonic TE of the pinion at the mesh frequency."""
     mesh = MeshInterface(ConstantStiffness(K), 84 / 23, 0.0, (mesh_harmonic("pinion", 23, TE_AMPLITUDE, TE_PHASE),))
-    return TorsionalPair(mesh, I, base_radius, LOAD, speed, damping_ratio, 23)
+    return TorsionalPair(mesh, J, base_radius, LOAD, speed, damping_ratio, 23)
 
 
 @eqx.filter_jit
@@ -89,7 +89,7 @@ def test_shooting_matches_the_closed_form_harmonic_response_and_floquet_multipli
 def tvms_model():
     pair = jgear.GearPair((23, 84), 2e-3, math.radians(20.0), 0.02, bore_radius=(0.008, 0.030))  # conftest's 23/84
     mesh = MeshInterface(tabulate(MeshStiffness(pair)), 84 / 23)
-    return TorsionalPair(mesh, I, pair.base_radius, LOAD, 1500 * 2 * math.pi / 60, 0.05, 23)
+    return TorsionalPair(mesh, J, pair.base_radius, LOAD, 1500 * 2 * math.pi / 60, 0.05, 23)
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +183,7 @@ def test_orbit_dte_rms_derivative_matches_the_closed_form(pair_23_84):
     assert float(tangent) == pytest.approx(reference, rel=1e-6)
 
 
-class _HarmonicStiffness(eqx.Module):
+class _HarmonicStiffness(AbstractMeshStiffness):
     """k(θ) = k̄ (1 + ε cos zθ): a time-varying stiffness with a small parametric excitation."""
 
     mean: float
@@ -207,7 +207,7 @@ def test_backlash_jump_and_hysteresis_vanish_at_high_load(pair_23_84):
     kbar, half_backlash, zeta = 4e8, 1e-5, 0.05
     mesh = MeshInterface(_HarmonicStiffness(kbar, 0.03, 23), 84 / 23, half_backlash,
                          (mesh_harmonic("pinion", 23, 1e-7, math.pi),))
-    light = TorsionalPair(mesh, I, pair_23_84.base_radius, 100.0, 1.0, zeta, 23)
+    light = TorsionalPair(mesh, J, pair_23_84.base_radius, 100.0, 1.0, zeta, 23)
     fn = math.sqrt(kbar / float(light.equivalent_mass)) / (2 * math.pi)
     ratios = np.linspace(0.6, 1.3, 15)
     speeds = jnp.asarray(2 * math.pi * ratios * fn / 23)

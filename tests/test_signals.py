@@ -1,4 +1,4 @@
-"""Signal processing (issue #5, first part): known answers for spectra, PSD, envelope, TSA and the indicators."""
+"""Signal processing: known answers for spectra, PSD, envelope, TSA and the indicators."""
 
 import math
 

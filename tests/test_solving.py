@@ -1,4 +1,4 @@
-"""Solving (issue #4): jump times, the jump-aligned fixed grid, channel selection, bad input."""
+"""Solving: jump times, the jump-aligned fixed grid, channel selection, bad input."""
 
 import math
 
@@ -14,14 +14,14 @@ from jgear.errors import JGearError
 from jgear.faults import RootCrack
 from jgear.stiffness import MeshStiffness, tabulate
 
-I = (4.86e-5, 3.51e-3)
+J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
 SPEED = 1500 * 2 * math.pi / 60
 FS = 51200.0
 
 
 def _model(pair, depth=1.5e-3, damping_ratio=0.05, support=1e8):
     mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 0, depth),))
-    return BendingTorsionPair(MeshInterface(tabulate(mesh), 84 / 23), (0.22, 1.9), I, pair.base_radius, support, 1e3,
+    return BendingTorsionPair(MeshInterface(tabulate(mesh), 84 / 23), (0.22, 1.9), J, pair.base_radius, support, 1e3,
                               20.0 / float(pair.base_radius[0]), SPEED, damping_ratio, 0.0, 23)
 
 
@@ -52,7 +52,7 @@ def test_jump_aligned_grid_matches_the_tight_adaptive_solution(pair_23_84):
     ref = eqx.filter_jit(lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps))(model)
     grid = eqx.filter_jit(lambda m: simulate(m, duration, FS, steps_per_sample=2, jump_ts=jumps))(model)
     blind = eqx.filter_jit(lambda m: simulate(m, duration, FS, steps_per_sample=2, jump_ts=np.zeros(0)))(model)
-    err = lambda r: float(np.sqrt(np.mean((np.asarray(r.channels["pinion_y_acceleration"])  # noqa: E731
+    err = lambda r: float(np.sqrt(np.mean((np.asarray(r.channels["pinion_y_acceleration"])
                                            - np.asarray(ref.channels["pinion_y_acceleration"])) ** 2)
                                   / np.mean(np.asarray(ref.channels["pinion_y_acceleration"]) ** 2)))
     assert err(grid) < 1e-5
@@ -63,6 +63,7 @@ def test_jump_aligned_grid_matches_the_tight_adaptive_solution(pair_23_84):
                                    atol=1e-6 * float(np.abs(np.asarray(ref.channels[name])).max()))
 
 
+@pytest.mark.slow  # minutes of compilation: the second tier (pytest -m slow)
 def test_grid_batch_equals_loop_and_its_gradients_match_finite_differences(pair_23_84):
     """vmap over crack depths on the shared grid = one case at a time (bit for bit up to vectorised rounding); the
     gradient of the RMS acceleration w.r.t. support stiffness, mesh damping ratio and crack depth = central
@@ -77,7 +78,8 @@ def test_grid_batch_equals_loop_and_its_gradients_match_finite_differences(pair_
         mesh = eqx.tree_at(lambda m: m.faults[0].depth, mesh0, depth)
         model = eqx.tree_at(lambda m: (m.mesh.stiffness, m.support_stiffness, m.damping_ratio), base,
                             (tabulate(mesh), base.support_stiffness * k_support, zeta))
-        a = simulate(model, duration, FS, steps_per_sample=2, jump_ts=jumps, solver=solver).channels["pinion_y_acceleration"]
+        a = simulate(model, duration, FS, steps_per_sample=2, jump_ts=jumps,
+                     solver=solver).channels["pinion_y_acceleration"]
         return jnp.sqrt(jnp.mean(a**2))
 
     ps = jnp.array([[0.0, 1.0, 0.05], [1e-3, 1.0, 0.05], [2e-3, 1.0, 0.05]])
@@ -139,12 +141,12 @@ def test_simulate_rejects_bad_input(pair_23_84):
     mesh = MeshInterface(ConstantStiffness(3e8), 84 / 23)
     rb = pair_23_84.base_radius
     with pytest.raises(JGearError, match="pair.mass"):
-        BendingTorsionPair(mesh, (0.0, 1.9), I, rb, 1e8, 1e3, 925.0, SPEED)
+        BendingTorsionPair(mesh, (0.0, 1.9), J, rb, 1e8, 1e3, 925.0, SPEED)
     with pytest.raises(JGearError, match="pair.inertia"):
         TorsionalPair(mesh, (4.86e-5, -1.0), rb, 925.0, SPEED)
     with pytest.raises(JGearError, match="support.stiffness"):
-        BendingTorsionPair(mesh, (0.22, 1.9), I, rb, 0.0, 1e3, 925.0, SPEED)
+        BendingTorsionPair(mesh, (0.22, 1.9), J, rb, 0.0, 1e3, 925.0, SPEED)
     with pytest.raises(JGearError, match="support.damping"):
-        BendingTorsionPair(mesh, (0.22, 1.9), I, rb, 1e8, -1.0, 925.0, SPEED)
+        BendingTorsionPair(mesh, (0.22, 1.9), J, rb, 1e8, -1.0, 925.0, SPEED)
     with pytest.raises(JGearError, match="parametric"):
-        BendingTorsionPair(mesh, (0.22, 1.9), I, rb, 1e8, 1e3, 925.0, SPEED, parametric=True).jump_times(0.01)
+        BendingTorsionPair(mesh, (0.22, 1.9), J, rb, 1e8, 1e3, 925.0, SPEED, parametric=True).jump_times(0.01)

@@ -1,12 +1,10 @@
-"""Severity sweeps and the fault database (issue #5): the sweep file's checks, a resumable store (SIGKILL halfway,
+"""Severity sweeps and the fault database: the sweep file's checks, a resumable store (SIGKILL halfway,
 rerun, same store), the Dask path, and the indicators' physics on a crack-depth sweep."""
 
-import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,6 +90,7 @@ def test_store_contents_units_and_version(reference_store):
     assert again["batches_run"] == 0  # complete: a rerun does nothing
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_sigkill_halfway_then_rerun_gives_the_same_store(reference_store):
     import zarr
 
@@ -123,6 +122,7 @@ def test_sigkill_halfway_then_rerun_gives_the_same_store(reference_store):
     _equal_stores(reference_store / "ref.zarr", out)
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_dask_cluster_gives_the_same_store(reference_store):
     from distributed import Client, LocalCluster
 
@@ -138,15 +138,16 @@ def test_crack_depth_sweep_indicators_rise_and_healthy_fm4_is_three():
     """23/84 pair, 1500 rpm, 20 N m, 51.2 kHz, 30 dB sensor noise, pinion-tooth crack 0 … 3 mm: the healthy FM4 is
     3 ± 0.3 (the difference signal is the averaged noise), and the sideband level rises at every step; FM4 and NA4
     (normalised by the run's mean residual variance, as Zakrajsek et al. trend it) rise at every step to 2.5 mm and
-    rise at every one of the seed's degrees 0, 1, 2, 3 mm (on the finer grid they dip by a few per cent from 2.5 to
-    3 mm, noise-free too: past the tooth's centre line the crack's response is no longer an isolated impulse, known
-    behaviour of kurtosis-type indicators; docs/sweeps.md)."""
+    rise at every one of the cylindrical-gear fault study's crack degrees 0, 1, 2, 3 mm (on the finer grid they dip
+    by a few per cent from 2.5 to 3 mm, noise-free too: past the tooth's centre line the crack's response is no longer
+    an isolated impulse, known behaviour of kurtosis-type indicators; docs/sweeps.md)."""
     from jgear import signals
     from jgear.sweep import INDICATORS, BatchRunner
 
     depths = [0.5e-3, 1.0e-3, 1.5e-3, 2.0e-3, 2.5e-3, 3.0e-3]
     spec = parse_sweep(FAST.replace("sample_rate = 12800.0", "sample_rate = 51200.0").replace("oversampling = 2", "")
-                       .replace("speed_rpm = [3000.0]", "speed_rpm = [1500.0]").replace("torque = [15.0, 25.0]", "torque = [20.0]")
+                       .replace("speed_rpm = [3000.0]", "speed_rpm = [1500.0]")
+                       .replace("torque = [15.0, 25.0]", "torque = [20.0]")
                        .replace("duration = 0.25", "duration = 0.45").replace("batch_size = 2", "batch_size = 7")
                        .replace("levels = [1.5e-3, 3.0e-3]", f"levels = {depths}"))
     out, _ = BatchRunner(spec).run(np.arange(7))
@@ -161,7 +162,7 @@ def test_crack_depth_sweep_indicators_rise_and_healthy_fm4_is_three():
                     for i, t in enumerate(out["tsa_pinion"])])
     for name, v in (("fm4", fm4), ("na4", na4)):
         assert np.all(np.diff(v[:6]) > 0), (name, v)
-        assert np.all(np.diff(v[::2]) > 0), (name, v)  # the seed's degrees 0, 1, 2, 3 mm, 3 mm included
+        assert np.all(np.diff(v[::2]) > 0), (name, v)  # the fault study's crack degrees 0, 1, 2, 3 mm, 3 mm included
         assert v[6] > 10 * v[0], (name, v)
 
 
@@ -179,3 +180,71 @@ def test_latin_hypercube_design_is_stratified_in_every_variable():
         assert np.array_equal(np.sort(strata), np.arange(10)), key
     assert all(np.array_equal(a, b) for a, b in zip(c.values(), parse_sweep(text).cases().values()))
     assert not np.array_equal(c["torque"], parse_sweep(text.replace("seed = 3", "seed = 4")).cases()["torque"])
+
+
+_NO_KINDS = FAST[: FAST.index("[[kind]]")]  # the [sweep] table alone
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("speed_rpm = [3000.0]", "speed_rpm = [3000.0, 3000.0]"), "sweep.speed_rpm: repeated value 3000.0"),
+    (("torque = [15.0, 25.0]", "torque = {min = 15.0, max = 15.0, num = 3}"), "sweep.torque: repeated value 15.0"),
+    (("levels = [1.5e-3, 3.0e-3]", "levels = [1.5e-3, 3.0e-3, 1.5e-3]"), "kind[1].levels: repeated value 0.0015"),
+    (("[[kind]]\nname = \"healthy\"", "[[kind]]\nname = \"healthy\"\n\n[[kind]]\nname = \"new\""),
+     "kind[1]: a second healthy kind"),
+    (("[sweep]", "[sweep]\nsamples = 4"), "sweep.samples: only read by design = 'latin_hypercube'"),
+    (("[sweep]", "[sweeps]"),
+     "sweeps: unknown top-level key or table (known: case, sweep, kind); did you mean 'sweep'"),
+    (("[sweep]", "[[sweep]]"), "sweep: expected one [sweep] table"),
+    (("duration = 0.25", "duratoin = 0.25"), "sweep.duratoin: unknown parameter (known: design, samples, seed, "
+                                             "speed_rpm, torque, duration"),
+    (("name = \"healthy\"", "name = \"healthy\"\nseverty = \"depth\""), "kind[0].severty: unknown key (known: name, "
+                                                                        "fault, severity, levels)"),
+    (("torque = [15.0, 25.0]", "torque = {min = 15.0, max = 25.0, nmu = 3}"),
+     "sweep.torque.nmu: unknown key (known: min, max, num)"),
+    ((FAST, 'kind = ["healthy"]\n' + _NO_KINDS), "kind[0]: expected a [[kind]] table"),
+    ((FAST, 'kind = 3\n' + _NO_KINDS), "kind: expected an array of tables [[kind]]"),
+])
+def test_repeated_levels_and_unknown_keys_exit_2_naming_the_key(tmp_path, capsys, edit, message):
+    """A repeated grid level (any axis) or a second identical kind would put duplicate cases in the store; an
+    unknown, misspelled or misplaced key or table would be ignored: each is an error naming the key (and the known
+    ones), exit 2 with one line, no store."""
+    from jgear.cli import main
+
+    assert edit[0] in FAST
+    f = tmp_path / "bad.toml"
+    f.write_text(FAST.replace(*edit))
+    with pytest.raises(CaseError):
+        load_sweep(f)
+    out = tmp_path / "db.zarr"
+    assert main(["sweep", str(f), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists() and not list(tmp_path.glob("db.zarr*"))
+
+
+def test_sweep_prints_no_warnings_and_stores_shaft_names_as_zarr_v3_strings(tmp_path, capsys):
+    """With every warning an error, a sweep and its NetCDF export run clean: the ``shaft`` coordinate is stored as
+    Zarr v3's specified variable-length ``string`` (not the unspecified fixed-length UTF-32 that made Zarr print
+    UnstableSpecificationWarning) and reads back as the names."""
+    import json
+    import warnings
+
+    import xarray as xr
+
+    from jgear.cli import main
+
+    f = tmp_path / "fast.toml"
+    f.write_text(FAST)  # the reference store's sweep: its compiled code is in the compile cache by now
+    out, nc = tmp_path / "fast.zarr", tmp_path / "fast.nc"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code = main(["sweep", str(f), "--out", str(out), "--netcdf", str(nc), "--no-progress"])
+        captured = capsys.readouterr()
+        assert code == 0, captured.err
+        ds = xr.open_zarr(out)
+        assert ds["shaft"].values.tolist() == ["pinion", "gear"]
+        assert np.all(np.isfinite(ds["fm4"].sel(shaft="gear").values))
+        assert xr.open_dataset(nc, engine="h5netcdf")["shaft"].values.tolist() == ["pinion", "gear"]
+    assert "Warning" not in captured.err and "warn" not in captured.err.lower(), captured.err
+    assert json.loads((out / "shaft" / "zarr.json").read_text())["data_type"] == "string"

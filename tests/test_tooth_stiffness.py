@@ -3,14 +3,12 @@
 import math
 import warnings
 
-import jax
 import numpy as np
 import pytest
+from reference_quad import tooth_parts
 
 from jgear import GearPair
 from jgear.stiffness import MeshStiffness, RigidFoundation, hertz_compliance, sainsot_coefficients
-
-from reference_quad import tooth_parts
 
 PAIRS = {
     # z1 = 17 (r_f < r_b, shifted against undercut), 30/60 (r_f < r_b), 100/120 (r_f > r_b on both)
@@ -47,7 +45,7 @@ def test_default_quadrature_matches_adaptive(name):
 
 def test_segment_closed_form_matches_quadrature():
     # the closed-form root segment terms equal direct integration of M²/EI over x (included above); isolate them
-    from jgear.stiffness._tooth import root_segment_compliance
+    from jgear.tooth._tooth import root_segment_compliance
 
     rb, rf, a2 = 0.03, 0.028, 0.09
     for a1 in (0.05, 0.2, 0.4):
@@ -58,7 +56,8 @@ def test_segment_closed_form_matches_quadrature():
         hc = rb * ((a1 + a2) * math.cos(a1) - math.sin(a1))
         from scipy.integrate import quad
 
-        ref_b = quad(lambda x: (math.cos(a1) * (xc - x) - hc * math.sin(a1)) ** 2 / (2 * h1**3 / 3), x0, x1, epsrel=1e-13)[0]
+        ref_b = quad(lambda x, a1=a1, xc=xc, hc=hc, h1=h1: (math.cos(a1) * (xc - x) - hc * math.sin(a1)) ** 2
+                     / (2 * h1**3 / 3), x0, x1, epsrel=1e-13)[0]
         assert float(b) == pytest.approx(ref_b, rel=1e-11)
         assert float(s) == pytest.approx(1.2 * math.cos(a1) ** 2 * (x1 - x0) / (2 * h1) * 2, rel=1e-12)
         assert float(ax) == pytest.approx(math.sin(a1) ** 2 * (x1 - x0) / (2 * h1), rel=1e-12)
@@ -67,7 +66,7 @@ def test_segment_closed_form_matches_quadrature():
 
 
 def test_sainsot_polynomial_vectors():
-    # test vectors of ../shared/reference/formulas.md §1.4
+    # self-computed test vectors of the Sainsot, Velex & Duverger (2004) polynomials
     table = [
         (1.4, 0.01, (6.72592, 5.04154, 1.92803, 0.60733)),
         (3.0, 0.05, (6.92711, 1.19005, 4.32411, 0.43780)),
@@ -84,7 +83,7 @@ def test_hertz_closed_form():
 
 
 def test_rigid_body_anchor_values():
-    # Yang–Lin/Tian with the root segment and a rigid body: self-computed anchors of formulas.md §2.4 (scipy quad).
+    # Yang–Lin/Tian with the root segment and a rigid body: self-computed anchors (scipy quad).
     # max (double contact, smooth) to the 5 digits printed; the anchors' min is a sampled minimum next to the
     # single-contact boundary, so it can only lie above the exact infimum: check exact ≤ anchor within 1e-3.
     anchors = [((20, 40), 3e-3, 0.02, 6.063e8, 1.0095e9), ((50, 50), 2e-3, 0.02, 6.897e8, 1.1508e9),
@@ -105,14 +104,16 @@ def test_scaling_with_width_and_modulus():
     p = GearPair((23, 84), 2e-3, math.radians(20), 0.02, bore_radius=(0.008, 0.03))
     k0 = float(MeshStiffness(p).mean())
     k_b = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.03, bore_radius=(0.008, 0.03))).mean())
-    k_e = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.02, young=1e11, bore_radius=(0.008, 0.03))).mean())
+    k_e = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.02, young=1e11,
+                                       bore_radius=(0.008, 0.03))).mean())
     assert k_b == pytest.approx(1.5 * k0, rel=1e-12)
     assert k_e == pytest.approx(k0 * 1e11 / 2.06e11, rel=1e-12)
 
 
 def test_foundation_softens_and_bore_trend():
     # the gear body adds compliance; a larger bore (thinner rim... r_f/r_int smaller) must... follow Sainsot's fit:
-    # seed 001 reports the mesh stiffness rising with the inner radius over 10–16 mm for its helical pair.
+    # the pitted-helical-gear paper reports the mesh stiffness rising with the inner radius over 10–16 mm for its
+    # helical pair.
     base = dict(teeth=(34, 52), module=2e-3, pressure_angle=math.radians(20), face_width=0.012)
     ks = []
     with warnings.catch_warnings():

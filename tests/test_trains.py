@@ -1,4 +1,5 @@
-"""Torsional trains (seeds 002/003) and the four-inertia drive with gear errors (seed 004): known answers."""
+"""Torsional trains (the profile-error papers) and the four-inertia drive with gear errors (Lees, Friswell & Litak
+2011): known answers."""
 
 import math
 
@@ -27,17 +28,17 @@ from jgear.errors import JGearError
 from jgear.faults import FourierGearError
 from jgear.stiffness import MeshStiffness, tabulate
 
-I = (4.86e-5, 3.51e-3)
+J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
 SPEED = 1500 * 2 * math.pi / 60
 
 
 def test_free_two_inertia_pair_equals_the_line_of_action_model(pair_23_84):
-    """With no shaft springs the coupled two-inertia form is the torsional pair of seed 003 (backlash, time-varying
-    stiffness): the same DTE from a different set of coordinates."""
+    """With no shaft springs the coupled two-inertia form is the torsional pair of the spur profile-error paper
+    (backlash, time-varying stiffness): the same DTE from a different set of coordinates."""
     mesh = MeshInterface(tabulate(MeshStiffness(pair_23_84)), 84 / 23, 2e-6)
     rb = pair_23_84.base_radius
-    loa = TorsionalPair(mesh, I, rb, 20.0 / float(rb[0]), SPEED, 0.05, 23)
-    coupled = two_inertia_pair(mesh, I, rb, 20.0, SPEED, 23, 0.05)
+    loa = TorsionalPair(mesh, J, rb, 20.0 / float(rb[0]), SPEED, 0.05, 23)
+    coupled = two_inertia_pair(mesh, J, rb, 20.0, SPEED, 23, 0.05)
     duration = 4 / float(loa.mesh_frequency)
     a = eqx.filter_jit(lambda m: simulate(m, duration))(loa)
     b = eqx.filter_jit(lambda m: simulate(m, duration))(coupled)
@@ -51,9 +52,9 @@ def test_two_inertia_with_shafts_natural_frequencies(pair_23_84):
     [−k r1 r2, k_θ2 + k r2²]], M = diag(I₁, I₂)."""
     k, kt = 3.5e8, (2e3, 5e4)
     rb = np.asarray(pair_23_84.base_radius)
-    model = two_inertia_pair(MeshInterface(ConstantStiffness(k), 84 / 23), I, rb, 20.0, SPEED, 23, 0.0, kt)
+    model = two_inertia_pair(MeshInterface(ConstantStiffness(k), 84 / 23), J, rb, 20.0, SPEED, 23, 0.0, kt)
     kmat = np.array([[kt[0] + k * rb[0] ** 2, -k * rb[0] * rb[1]], [-k * rb[0] * rb[1], kt[1] + k * rb[1] ** 2]])
-    ref = np.sqrt(scipy.linalg.eigh(kmat, np.diag(I), eigvals_only=True)) / (2 * np.pi)
+    ref = np.sqrt(scipy.linalg.eigh(kmat, np.diag(J), eigvals_only=True)) / (2 * np.pi)
     np.testing.assert_allclose(natural_frequencies(model).frequencies, ref, rtol=1e-10)
 
 
@@ -102,20 +103,20 @@ def test_two_stage_undamped_energy_is_conserved(pair_23_84):
 
 
 def test_two_stage_responds_more_than_one_stage_to_the_same_error(pair_23_84):
-    """Seeds 002/003: the same transmission error (2 µm at the mesh frequency) on both meshes of a two-stage train
-    gives a larger vibration at the output than one stage alone, because the excitations cascade through the
+    """Profile-error papers: the same transmission error (2 µm at the mesh frequency) on both meshes of a two-stage
+    train gives a larger vibration at the output than one stage alone, because the excitations cascade through the
     intermediate shaft. That needs a shaft that couples the stages (here 2e5 N m/rad, a 40 mm shaft 100 mm long);
     with a soft one (1e3 N m/rad) the stages decouple and stage 1 behaves as the single pair."""
     table = tabulate(MeshStiffness(pair_23_84))
     rb = np.asarray(pair_23_84.base_radius)
     mesh = MeshInterface(table, 84 / 23, 0.0, (FourierGearError("pinion", (23,), (2e-6,)),))
-    single = two_inertia_pair(mesh, I, rb, 20.0, SPEED, 23, 0.05)
+    single = two_inertia_pair(mesh, J, rb, 20.0, SPEED, 23, 0.05)
     duration = 23 * 2 / float(single.mesh_frequency)
     run = eqx.filter_jit(lambda m: simulate(m, duration, transient=0.02))
     a = run(single).channels
     std = lambda c, k: float(np.std(np.asarray(c[k])))
     for shaft, more in ((2e5, True), (1e3, False)):
-        b = run(two_stage_train((mesh, mesh), I + I, (rb, rb), (23, 23), 20.0, SPEED, shaft, 1.0, 0.05)).channels
+        b = run(two_stage_train((mesh, mesh), J + J, (rb, rb), (23, 23), 20.0, SPEED, shaft, 1.0, 0.05)).channels
         if more:
             assert std(b, "inertia3_angular_acceleration") > 1.2 * std(a, "inertia1_angular_acceleration")
             assert std(b, "stage2_dynamic_mesh_force") > 1.2 * std(a, "dynamic_mesh_force")
@@ -129,18 +130,19 @@ def test_train_rejects_bad_input(pair_23_84):
     with pytest.raises(JGearError, match="train.inertia"):
         two_inertia_pair(mesh, (0.0, 1e-3), rb, 20.0, SPEED, 23)
     with pytest.raises(JGearError, match="train.shaft_damping"):
-        two_inertia_pair(mesh, I, rb, 20.0, SPEED, 23, 0.05, (1e3, 1e3), (-1.0, 0.0))
+        two_inertia_pair(mesh, J, rb, 20.0, SPEED, 23, 0.05, (1e3, 1e3), (-1.0, 0.0))
     with pytest.raises(JGearError, match="stage.damping_ratio"):
-        two_inertia_pair(mesh, I, rb, 20.0, SPEED, 23, -0.1)
+        two_inertia_pair(mesh, J, rb, 20.0, SPEED, 23, -0.1)
     with pytest.raises(JGearError, match="drive.shaft_stiffness"):
         ApproximateConstraintDrive((1.0, 1.0, 1.0, 1.0), (0.1, 0.2), (10, 20), (1e6, 0.0), (1.0, 1.0))
 
 
-# --- seed 004 -------------------------------------------------------------------------------------------------
+# --- Lees, Friswell & Litak 2011: the four-inertia drive ---------------------------------------------------------
 
 P = BOILER_FEED_PUMP
 RB = tuple(0.5 * P["module"] * z * math.cos(math.radians(20.0)) for z in P["teeth"])
-FS = 45 * 128.0  # samples per hunting period 113/45 s: an integer, so every line of the periodic response is bin-centred
+# samples per hunting period 113/45 s: an integer, so every line of the periodic response is bin-centred
+FS = 45 * 128.0
 HUNT = 113 / 45.0  # gear 2 turns 113 times and gear 3 57 times: the period of the whole response
 
 
@@ -157,14 +159,14 @@ def _common(errors, parametric=True):
 
 
 def test_constraint_form_without_parametric_terms_is_the_seed_linear_model():
-    """b = R₂/R₃ constant: the linearised state matrix is M⁻¹[K C] of the seed's eq. (4), γ = R₂/R₃."""
+    """b = R₂/R₃ constant: the linearised state matrix is M⁻¹[K C] of the paper's eq. (4), γ = R₂/R₃."""
     m = boiler_feed_pump("constraint", parametric=False)
     g = RB[0] / RB[1]
     i1, i2, i3, i4 = P["inertia"]
     k1, k2 = P["shaft_stiffness"]
     c1, c2 = P["shaft_damping"]
     g1, g4 = P["ground_damping"]
-    # in own-sense angles (θ₄ = −q₄) the seed's +γk₂ coupling reads −γk₂
+    # in own-sense angles (θ₄ = −q₄) the paper's +γk₂ coupling reads −γk₂
     M = np.diag([i1, i2 + g**2 * i3, i4])
     K = np.array([[k1, -k1, 0], [-k1, k1 + g**2 * k2, -g * k2], [0, -g * k2, k2]])
     C = np.array([[c1 + g1, -c1, 0], [-c1, c1 + g**2 * c2, -g * c2], [0, -g * c2, c2 + g4]])
@@ -190,9 +192,10 @@ def test_constraint_form_matches_the_finite_stiffness_form_with_a_stiff_mesh():
     assert a(f2 + f3) > 1e-4 * a(f2)  # a real line (8.5e-4 of the 45 Hz line), far above the solver noise (1e-12)
 
 
+@pytest.mark.slow  # end-to-end, minutes: the second tier (pytest -m slow)
 def test_boiler_feed_pump_combination_frequencies_need_the_parametric_terms():
-    """Seed 004, Figs. 5 and 6: lines at the shaft speeds 45 Hz and 22.7 Hz both ways; combination frequencies
-    (m·45 ± n·22.7 Hz, not harmonics of either shaft) with the parametric terms on, none with them off."""
+    """Lees, Friswell & Litak 2011, Figs. 5 and 6: lines at the shaft speeds 45 Hz and 22.7 Hz both ways; combination
+    frequencies (m·45 ± n·22.7 Hz, not harmonics of either shaft) with the parametric terms on, none with them off."""
     # long adaptive runs (hundreds of thousands of steps): compiled with XLA's full optimisation, which the suite's
     # conftest otherwise turns off to save compile time
     run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, max_steps=400_000,

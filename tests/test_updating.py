@@ -1,4 +1,4 @@
-"""Model updating (issue #6): the support FRF against its derivation, gradients, recovery of known supports from
+"""Model updating: the support FRF against its derivation, gradients, recovery of known supports from
 noisy FRFs with honest intervals, the whole-model fit, measured-file input and its errors, and ``jgear update``.
 
 Run time is kept down by compiling :func:`fit_support_jit` once for one FRF shape (200 frequencies, 2×2, no
@@ -13,9 +13,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from jgear.case import example_case_path, load_case
 from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, natural_frequencies
 from jgear.errors import JGearError
-from jgear.io import example_case_path, load_case
 from jgear.updating import (
     DOFS,
     NAMES,
@@ -79,7 +79,8 @@ def off_by_10(p: SupportParams, up: bool) -> SupportParams:
 
 
 def test_closed_form_is_seed_form_and_solve():
-    """support_frf = −ω² D⁻¹ (direct solve of the dynamic stiffness) = seed 000's printed matrix, entry by entry."""
+    """support_frf = −ω² D⁻¹ (direct solve of the dynamic stiffness) = the cylindrical-gear fault study's printed
+    matrix, entry by entry."""
     p = support(3e7, 2e8, 0.03, 0.07, (0.25, -0.3), (0.2, 0.1))
     f = grid_for(p, 50)
     a = np.asarray(support_frf(p, f))
@@ -180,7 +181,7 @@ def _check_recovery(result, truth, where):
     support(2e8, 3e8, 0.02, 0.05, (0.3, 0.3), (0.1, -0.1)),
 ], ids=["1e7-1e9", "1e9-1e7", "close-modes"])
 def test_recovery_from_10x_off_guesses(truth):
-    """Extremes of the issue's range (direct 1e7–1e9 N/m, coupling 30 %, ζ 1–10 %), 2 % complex noise, guesses
+    """Extremes of the required range (direct 1e7–1e9 N/m, coupling 30 %, ζ 1–10 %), 2 % complex noise, guesses
     10× off in each direction."""
     meas = noisy(truth, 1)
     for up in (True, False):
@@ -190,7 +191,7 @@ def test_recovery_from_10x_off_guesses(truth):
 
 
 def test_interval_coverage_in_50_seeded_trials():
-    """50 trials, each with its own random support in the issue's range and noise, and a 10× off guess: every
+    """50 trials, each with its own random support in the required range and noise, and a 10× off guess: every
     trial within the tolerances, and each parameter's 95 % interval holds the truth in ≥ 90 % of the trials.
     (Binomial(50, 0.95) falls below 45 with probability 4 %; the seeds are fixed.)"""
     rng = np.random.default_rng(2024)
@@ -225,7 +226,7 @@ def test_optax_adam_then_lbfgs_reaches_the_lm_optimum_inside_its_bounds():
     meas = noisy(truth, 4)
     lm = fit(meas, off_by_10(truth, True))
     param = SupportParameterisation.about(lm.params)  # θ* = (0, ρ_kxy, ρ_kyx, 0, 0, ρ_cxy, ρ_cyx, 0)
-    residual = lambda th, m: frf_residual(param.params(th), m)  # noqa: E731
+    residual = lambda th, m: frf_residual(param.params(th), m)
     run = jax.jit(lambda th0, lo, hi, m: run_adam_lbfgs(residual, th0, m, lo, hi))
     th0 = param.theta(lm.params) + jnp.array([0.4, -0.1, 0.1, -0.35, 0.7, -0.1, 0.1, -0.7])
     lo, hi = jnp.full(8, -20.0), jnp.full(8, 20.0)
@@ -472,7 +473,7 @@ GOOD = example_case_path().read_text()
      np.array([[[1e8, -2e7], [3e7, 2e8]], [[3e8, 0.0], [0.0, 4e8]]])),
 ])
 def test_case_support_forms(tmp_path, value, expected):
-    from jgear.cli import support_matrices
+    from jgear.case import support_matrices
 
     text = GOOD.replace("stiffness = 1.0e8 ", f"stiffness = {value} ")
     case = tmp_path / "case.toml"
@@ -503,7 +504,8 @@ def test_jgear_update_end_to_end(tmp_path, capsys):
     """A housing FRF of the example pinion (mass 0.22 kg) on a cross-coupled support: ``jgear update`` writes a
     case that loads, keeps the rest of the original, and holds 2 × the identified per-bearing values for the
     pinion (the gear's unchanged); the report and its figures exist; a bad FRF writes nothing."""
-    from jgear.cli import main, support_matrices
+    from jgear.case import support_matrices
+    from jgear.cli import main
 
     m_p = 0.22
     truth = support(7e7, 4e7, 0.02, 0.03, (0.15, -0.1), (0.1, 0.1), mass=m_p)
@@ -555,3 +557,92 @@ def test_updated_case_text_keeps_the_rest_and_falls_back_to_tomli_w():
     dotted = "support.stiffness = 1.0e8\nsupport.damping = 1.0e3\n" + dotted
     doc = tomllib.loads(updated_case_text(dotted, {"stiffness": k}))
     assert doc["support"] == {"stiffness": k.tolist(), "damping": 1.0e3} and doc["pair"]["teeth"] == [23, 84]
+
+
+# --- complete files, the channels a fit needs, the example FRF ---------------------------------------------------
+
+
+def _cut_uff(tmp_path):
+    """A complete four-channel UFF file with coherences, and its bytes."""
+    full = tmp_path / "full.uff"
+    write_uff(full, _measured(coherence=np.full((40, 2, 2), 0.95)))
+    return full, full.read_bytes()
+
+
+def test_truncated_uff_and_missing_channels_exit_2_and_write_nothing(tmp_path, capsys):
+    """pyuff drops an unterminated last dataset without a word: a file cut at 30 % of its bytes (only xx would
+    survive) and one cut between datasets (a complete file that holds xx only) are refused, naming the file and
+    what is incomplete or missing; exit 2, one line, nothing written."""
+    from jgear.cli import main
+
+    full, raw = _cut_uff(tmp_path)
+    assert read_frf(full).channels == ("xx", "xy", "yx", "yy")
+    cut = tmp_path / "cut.uff"
+    cut.write_bytes(raw[: int(0.3 * len(raw))])
+    lines = raw.splitlines(True)
+    ends = [i for i, ln in enumerate(lines) if ln.strip() == b"-1"][1::2]
+    only_xx = tmp_path / "only_xx.uff"
+    only_xx.write_bytes(b"".join(lines[: ends[1] + 1]))  # the xx FRF and its coherence, both complete
+    short = tmp_path / "short.uff"
+    short.write_bytes(b"".join(lines[:20] + lines[23:]))  # three points of the first dataset gone, still terminated
+    for path, message in ((cut, "the last (from line"), (cut, "is not terminated"),
+                          (only_xx, "the support fit needs channels xx, yy and xy or yx; the file holds xx: missing "
+                                    "yy, xy or yx"),
+                          (short, "dataset 1 of 8 (type 58) holds 37 points, its header gives 40")):
+        out = tmp_path / "never.toml"
+        assert main(["update", str(example_case_path()), "--frf", str(path), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert str(path) in err and message in err, err
+        assert err.count("\n") == 1 and "Traceback" not in err
+        assert not out.exists() and not list(tmp_path.glob(".never*"))
+    with pytest.raises(JGearError, match="is not terminated"):
+        read_uff(cut)
+    assert read_uff(only_xx).channels == ("xx",)  # the reader alone takes any complete channels
+    xx_xy = tmp_path / "xx_xy.csv"
+    write_csv(xx_xy, _measured(("xx", "xy")))
+    with pytest.raises(JGearError, match="xx_xy.csv: the support fit needs .* missing yy$"):
+        read_frf(xx_xy)
+
+
+def test_measured_and_uff_import_one_way():
+    """No import circle between the FRF container and the UFF reader, and no private names across modules:
+    _read -> _uff -> _measured."""
+    import ast
+    import importlib
+
+    def imports(name):
+        tree = ast.parse(importlib.util.find_spec(f"jgear.updating.{name}").loader.get_source(f"jgear.updating.{name}"))
+        return [(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level == 1
+                for a in n.names]
+
+    measured, uff, read = imports("_measured"), imports("_uff"), imports("_read")
+    assert not [m for m, _ in measured if m in ("_uff", "_read")]
+    assert not [m for m, _ in uff if m == "_read"]
+    assert not [(m, a) for m, a in uff + read if m == "_measured" and a.startswith("_")]
+
+
+def test_example_frf_file_is_shipped_and_reproducible(tmp_path):
+    """jgear/data/example_support_frf.uff (package data, < 200 kB): the four channels and coherences of the example
+    pinion's support, made by examples/example_frf.py from the example case's model, byte for byte."""
+    import importlib.util
+    import tomllib
+    from pathlib import Path
+
+    import jgear
+
+    shipped = Path(jgear.__file__).parent / "data" / "example_support_frf.uff"
+    assert shipped.stat().st_size < 200_000
+    root = Path(jgear.__file__).resolve().parents[1]
+    globs = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["jgear"]
+    assert any(shipped.relative_to(shipped.parents[1]).match(g) for g in globs)
+    m = read_frf(shipped)
+    assert m.channels == ("xx", "xy", "yx", "yy") and m.coherence is not None and m.frequency.shape == (200,)
+    spec = importlib.util.spec_from_file_location("example_frf", root / "examples" / "example_frf.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    again = tmp_path / "again.uff"
+    assert script.main(["--out", str(again)]) == 0
+    assert again.read_bytes() == shipped.read_bytes()
+    truth = script.true_support(0.22)  # the example pinion's mass
+    a = np.asarray(support_frf(truth, np.asarray(m.frequency)))
+    assert np.median(np.abs(np.asarray(m.frf) / a - 1)) < 0.1

@@ -4,17 +4,18 @@
 :class:`AbstractCandidate` subclasses (:mod:`._candidates`); a user adds one by writing one class.
 """
 
-from ._candidates import (
-    CAUSES as CAUSES,
-    AbstractCandidate as AbstractCandidate,
-    Backlash as Backlash,
-    GearEccentricity as GearEccentricity,
-    NoCause as NoCause,
-    ProfileErrorCandidate as ProfileErrorCandidate,
-    SupportStiffness as SupportStiffness,
-    ToothCrack as ToothCrack,
-    ToothPitting as ToothPitting,
-    default_candidates as default_candidates,
-)
-from ._compare import Settings as Settings, measure as measure
-from ._search import Diagnosis as Diagnosis, diagnose as diagnose
+from ._candidates import CAUSES as CAUSES
+from ._candidates import AbstractCandidate as AbstractCandidate
+from ._candidates import Backlash as Backlash
+from ._candidates import GearEccentricity as GearEccentricity
+from ._candidates import NoCause as NoCause
+from ._candidates import ProfileErrorCandidate as ProfileErrorCandidate
+from ._candidates import SupportStiffness as SupportStiffness
+from ._candidates import ToothCrack as ToothCrack
+from ._candidates import ToothPitting as ToothPitting
+from ._candidates import default_candidates as default_candidates
+from ._compare import Settings as Settings
+from ._compare import measure as measure
+from ._files import diagnose_files as diagnose_files
+from ._search import Diagnosis as Diagnosis
+from ._search import diagnose as diagnose

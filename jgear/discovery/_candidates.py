@@ -30,6 +30,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._members import MEMBERS
 from ..faults import ProfileError, RectangularPit, RootCrack, ToothGeometry
 from ..faults._gear_errors import FourierGearError
 
@@ -113,12 +114,12 @@ def with_mesh_faults(sim, model, faults: tuple):
 
 
 def _geometry(sim, member):
-    return ToothGeometry.of(sim.mesh.pair, ("pinion", "gear").index(member))
+    return ToothGeometry.of(sim.mesh.pair, MEMBERS.index(member))
 
 
 class ToothCrack(AbstractCandidate):
-    """A root crack on one tooth (seed 000's crack at 45°): depth q = 1 mm · u, within 0.9 of the depth that
-    crosses the tooth."""
+    """A root crack on one tooth (the cylindrical-gear fault study's crack at 45°): depth q = 1 mm · u, within 0.9 of
+    the depth that crosses the tooth."""
 
     cause: ClassVar[str] = "tooth_crack"
     names: ClassVar[tuple[str, ...]] = ("depth",)
@@ -140,7 +141,7 @@ class ToothCrack(AbstractCandidate):
 
 
 class ToothPitting(AbstractCandidate):
-    """A pit on one tooth: seed 000's rectangular pit centred on the pitch line and across the face, 2 mm along the
+    """A pit on one tooth: a rectangular pit centred on the pitch line and across the face, 2 mm along the
     profile and 0.3 mm deep; its size is its width across the face, w = 10 mm · u (clipped to the face). A pit of
     another shape is reported as the width with the same loss of contact."""
 
@@ -151,7 +152,7 @@ class ToothPitting(AbstractCandidate):
 
     def mesh_faults(self, sim, u):
         pair = sim.mesh.pair
-        m = ("pinion", "gear").index(self.member)
+        m = MEMBERS.index(self.member)
         geom = _geometry(sim, self.member)
         height = geom.height(geom.alpha_at_radius(pair.pitch_radius[m]))
         face = pair.face_width
@@ -221,7 +222,8 @@ class ProfileErrorCandidate(AbstractCandidate):
     def mesh_faults(self, sim, u):
         tip, convex = 10 * _UM * u[0], 10 * _UM * u[1]
         other = "gear" if self.member == "pinion" else "pinion"
-        return (ProfileError(self.member, jnp.maximum(tip, 0.0), "tip"), ProfileError(other, jnp.maximum(-tip, 0.0), "tip"),
+        return (ProfileError(self.member, jnp.maximum(tip, 0.0), "tip"),
+                ProfileError(other, jnp.maximum(-tip, 0.0), "tip"),
                 ProfileError(self.member, jnp.maximum(convex, 0.0), "convex"),
                 ProfileError(self.member, jnp.maximum(-convex, 0.0), "concave"))
 

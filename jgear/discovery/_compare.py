@@ -24,9 +24,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import signals
+from .._members import MEMBERS as SHAFTS  # the TSA of each member's shaft, in member order
 from ..errors import CaseError
-
-SHAFTS = ("pinion", "gear")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +37,10 @@ class Settings:
     order, 7 stages) or "dopri8" on the fixed grid (forward-mode capable, for the fits' Jacobians).
     ``damping_range``, ``stiffness_scale_range``: the plausible mesh damping ratios and stiffness scales; a fit that
     leaves them pays a steep penalty (a box constraint), so that a baseline that cannot explain the record (a strong
-    unmodelled cause) does not calibrate to a degenerate model (ξ → 0 with the sensor gain → 0)."""
+    unmodelled cause) does not calibrate to a degenerate model (ξ → 0 with the sensor gain → 0). ``gain_range``:
+    the plausible sensor gains (record units per model unit). A calibration whose gain ends outside ``gain_range``
+    or whose damping ends within ``edge`` (relative) of a bound of its box has failed: the diagnosis says why and
+    names no cause."""
 
     passband: float = 0.35
     low_hz: float = 10.0
@@ -48,6 +50,8 @@ class Settings:
     solver: str = "tsit5"
     damping_range: tuple = (0.01, 0.2)
     stiffness_scale_range: tuple = (0.8, 1.25)
+    gain_range: tuple = (0.2, 5.0)
+    edge: float = 0.01
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,3 +118,22 @@ def measure(values: np.ndarray, sample_rate: float, t0: float, pinion_hz: float,
         out["revs"][s], out["spr"][s] = revs, spr
     return Features(out["orders"], out["a"], out["b"], out["sigma2"], out["weight"], shaft_hz,
                     {"pinion": z1, "gear": z2}, out["revs"], out["spr"])
+
+
+def calibration_failure(nuisance: dict, gain: float, settings: Settings) -> str | None:
+    """Why a calibration is degenerate (a nuisance at the edge of its box, a sensor gain outside its range), or
+    None when it is not. ``nuisance``: {"damping_ratio", "stiffness_scale"}."""
+    import math
+
+    if not (math.isfinite(gain) and settings.gain_range[0] <= gain <= settings.gain_range[1]):
+        return (f"the sensor gain came out {gain:.3g}, outside its plausible range {settings.gain_range[0]:g}-"
+                f"{settings.gain_range[1]:g} (the model's level cannot be matched to the record's)")
+    # the damping only: a stiffness scale at its edge is what a mesh-harmonic cause (a profile error) does to a
+    # calibration on the mesh harmonics, and the candidates refit it; a damping at its edge with the gain free is
+    # the degenerate pair (xi -> 0, gain -> 0) of a record the baseline cannot explain
+    v, box = nuisance["damping_ratio"], settings.damping_range
+    for bound, side in ((box[0], "lower"), (box[1], "upper")):
+        if abs(math.log(v / bound)) < settings.edge:
+            return (f"the mesh damping ratio came out {v:.4g}, at the {side} edge of its plausible range "
+                    f"{box[0]:g}-{box[1]:g} (the baseline model cannot explain the record's mesh harmonics)")
+    return None

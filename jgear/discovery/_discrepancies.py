@@ -11,16 +11,18 @@ from ._compare import SHAFTS, Features
 _MIN_EXCESS = 9.0  # χ² excess of a group worth listing (3 σ for one order)
 
 
-def discrepancies(features: Features, baseline: dict, gain: float, top: int = 25) -> list[dict]:
+def discrepancies(features: Features, baseline: dict, gain: float, top: int = 25,
+                  calibrated: bool = True) -> list[dict]:
     """The discrepancies of the baseline prediction: each with its kind, shaft, order / frequency / angle, size
     (χ² over both halves above the 2 per order that noise gives) and level (measured / model, dB).
 
     Kinds: ``mesh_harmonic`` (order k·z), ``sidebands`` (the family k·z ± j, j ≤ z/2, of mesh harmonic k),
     ``shaft_orders`` (below half the first mesh harmonic: once-per-revolution content, runout, unbalance) and
     ``residual_peak`` (the angle on the shaft where the TSA residual — the record less the model, mesh harmonics
-    removed — peaks, with the tooth there)."""
+    removed — peaks, with the tooth there). With ``calibrated=False`` (a calibration that failed) no level against the
+    model is given: it would compare with a degenerate model."""
     out = []
-    for j, s in enumerate(SHAFTS):
+    for s in SHAFTS:
         o = features.orders[s]
         z = features.teeth[s]
         f = features.shaft_hz[s]
@@ -28,15 +30,16 @@ def discrepancies(features: Features, baseline: dict, gain: float, top: int = 25
         model = gain * np.asarray(baseline[s])
         chi = sum(np.abs(getattr(features, h)[s] - model) ** 2 for h in "ab") / features.weight[s]
         ex = chi - 2.0
-        level = lambda m, b: 20 * math.log10(max(m, 1e-300) / max(b, 1e-300))  # noqa: E731
+        level = lambda m, b: 20 * math.log10(max(m, 1e-300) / max(b, 1e-300))
         mesh = o % z == 0
         for i in np.flatnonzero(mesh):
             if ex[i] > _MIN_EXCESS:
                 out.append({"kind": "mesh_harmonic", "shaft": s, "order": float(o[i]), "frequency_hz": float(o[i] * f),
                             "angle_deg": None, "size": float(ex[i]),
-                            "level_db": level(abs(meas[i]), abs(model[i])),
+                            "level_db": level(abs(meas[i]), abs(model[i])) if calibrated else None,
                             "description": f"mesh harmonic {o[i] // z} ({o[i] * f:.0f} Hz) on the {s} TSA: measured "
-                                           f"{level(abs(meas[i]), abs(model[i])):+.1f} dB against the model"})
+                                           + (f"{level(abs(meas[i]), abs(model[i])):+.1f} dB against the model"
+                                              if calibrated else "against a failed calibration (no level)")})
         k = np.rint(o / z).astype(int)
         low = (k == 0) & ~mesh
         if low.any() and ex[low].sum() > _MIN_EXCESS:
@@ -98,6 +101,10 @@ def conclusion(report: dict) -> str:
     cal = (f"Calibration set the mesh damping ratio to {nu['damping_ratio']:.3f}, the mesh stiffness to "
            f"{nu['stiffness_scale']:.3f} x nominal and the sensor gain to {nu['gain']:.3f}.")
     cause = report["cause"]
+    failed = report.get("calibration", {}).get("reason")
+    if failed:
+        return (f"{seen} The calibration of the model to the record failed: {failed}. No cause is named; check the "
+                f"case (design, operating point, sensor) against the record.")
     if cause == "none":
         tried = [c for c in report["candidates"] if c.get("gain") is not None]
         best = max(tried, key=lambda c: c["gain"]) if tried else None

@@ -13,7 +13,6 @@ import math
 
 import diffrax
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -110,8 +109,8 @@ class Simulator(eqx.Module):
 
 def build_simulator(case, features: Features, sample_rate: float, channel: str, settings: Settings) -> Simulator:
     """The diagnosis' :class:`Simulator` for a case (its faults are part of the baseline)."""
-    from ..cli import build_mesh, build_model
-    from ..dynamics import MeshInterface, ModulatedMesh, aligned_grid, natural_frequencies
+    from ..case import build_mesh, build_model
+    from ..dynamics import MeshInterface, ModulatedMesh, natural_frequencies
 
     mesh, faults = build_mesh(case)
     if mesh.load is None:  # profile-deviation candidates need the static load
@@ -172,7 +171,7 @@ class Data(eqx.Module):
                     row_m.append(jnp.asarray(common))
             index.append(tuple(row_i))
             mask.append(tuple(row_m))
-        get = lambda d: tuple(jnp.asarray(d[s]) for s in SHAFTS)  # noqa: E731
+        get = lambda d: tuple(jnp.asarray(d[s]) for s in SHAFTS)
         return cls(get(features.a), get(features.b), get(features.weight), tuple(index), tuple(mask),
                    tuple(jnp.asarray(features.orders[s]) for s in SHAFTS))
 

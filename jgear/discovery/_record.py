@@ -20,12 +20,13 @@ import gzip
 import io
 import math
 import zlib
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
 from ..errors import CaseError
+from ..io import describe_text
 
 RATE_TOLERANCE = 1e-6  # relative agreement of the file's rate with record.sample_rate
 STEP_TOLERANCE = 1e-4  # relative irregularity of a time step allowed (beyond the rounding of the CSV text)
@@ -115,12 +116,19 @@ def _open_text(path: Path):
 
 
 def _header(path: Path, text: str) -> tuple[list[str], int]:
-    """The column names of the first line and the offset where the data begin."""
-    end = text.find("\n")
-    line = text if end < 0 else text[:end]
+    """The column names of the first line after any leading ``#`` comment lines (``jgear simulate`` writes what
+    filter was applied there) and the offset where the data begin."""
+    begin = 0
+    while text.startswith("#", begin + (1 if begin == 0 and text.startswith("\ufeff") else 0)):
+        nl = text.find("\n", begin)
+        begin = len(text) if nl < 0 else nl + 1
+    end = text.find("\n", begin)
+    line = text[begin:] if end < 0 else text[begin:end]
     names = [c.strip().strip('"').strip("'").strip() for c in line.lstrip("\ufeff").rstrip("\r").split(",")]
     if not names or names[0] != "time":
-        raise CaseError(f"{path}: the header must be time,<channel>[,...], got {line.strip()[:80]!r}")
+        # the file's content is not echoed (a wrong file named by mistake may hold anything): describe it instead
+        raise CaseError(f"{path}: the first line must be the header time,<channel>[,...]; its first cell is not "
+                        f"'time' ({describe_text(names[0] if names else '')})")
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         raise CaseError(f"{path}: the header names column {dup!r} twice")
@@ -142,15 +150,15 @@ def _first_bad_cell(path: Path, body: str, columns: dict[str, int], ncol: int) -
                 x = float(cell)
             except ValueError:
                 return CaseError(f"{path}: column {name!r}, data row {row} (line {row + 1}): not a number "
-                                 f"({cell[:30]!r})")
+                                 f"({describe_text(cell)})")
             if not math.isfinite(x):
-                return CaseError(f"{path}: column {name!r}, data row {row} (line {row + 1}): {cell!r} "
+                return CaseError(f"{path}: column {name!r}, data row {row} (line {row + 1}): {x!r} "
                                  f"(NaN and inf are not allowed)")
     return CaseError(f"{path}: cannot parse the CSV data")
 
 
 def read_record(case, known_channels: Iterable[str], min_revolutions: float = 10.0) -> Record:
-    """Read and check the measured record of ``case`` (a :class:`jgear.io.Case` with a ``[record]`` table).
+    """Read and check the measured record of ``case`` (a :class:`jgear.case.Case` with a ``[record]`` table).
 
     ``known_channels``: the channels jgear's models produce (``record.channel`` must be one of them and a column of
     the file). Raises :class:`~jgear.errors.CaseError` with one line naming the key or the file.

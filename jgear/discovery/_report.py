@@ -16,7 +16,9 @@ from typing import Any
 
 import numpy as np
 
-SHAFTS = ("pinion", "gear")
+from .._members import MEMBERS as SHAFTS
+from ..plotting import pyplot
+
 CURVES = (("measured", "measured", dict(color="0.55", lw=1.8, alpha=0.8)),  # drawn first, under the models
           ("baseline", "baseline (healthy, calibrated)", dict(color="tab:blue", lw=0.9, ls="--")),
           ("extended", "extended (with the cause)", dict(color="tab:red", lw=0.9)))
@@ -159,15 +161,6 @@ def conclusion_text(report: dict) -> str:
 
 # ------------------------------------------------------------------------------------------------------- figures
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _title(diagnosis) -> str:
     r = _report(diagnosis)
     where = _where(r.get("member"), r.get("tooth"))
@@ -182,7 +175,7 @@ def _channel(diagnosis) -> str:
 def plot_diagnosis(diagnosis, spectrum_png: str | Path, tsa_png: str | Path) -> None:
     """Two PNG figures: the order spectra per shaft on a dB scale (re 1 channel unit) with the mesh harmonics marked,
     and the time-synchronous averages per shaft; the measured, baseline and extended curves overlaid."""
-    plt = _plt()
+    plt = pyplot()
     title, channel = _title(diagnosis), _channel(diagnosis)
     mesh_orders = getattr(diagnosis, "mesh_orders", None) or {}
     shafts = [s for s in SHAFTS if s in (diagnosis.spectra or {})]

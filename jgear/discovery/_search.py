@@ -27,8 +27,9 @@ import numpy as np
 import optax
 
 from ..errors import JGearError
+from ..io import stage
 from ._candidates import AbstractCandidate, NoCause, default_candidates, with_mesh_faults
-from ._compare import SHAFTS, Settings, measure
+from ._compare import SHAFTS, Settings, calibration_failure, measure
 from ._model import NUISANCES, Data, build_simulator
 
 _OPT = optax.lbfgs(memory_size=8, linesearch=optax.scale_by_zoom_linesearch(max_linesearch_steps=10))
@@ -111,14 +112,14 @@ def _residual_and_jacobian(theta, tangents, sim, lib, data, tooth):
     """(r, ∂r/∂c) at c = 0 for θ + c·T, by forward-mode differentiation through the solver. T has a fixed number of
     rows per problem (the largest candidate's parameters plus the nuisances; unused rows are zero), so the
     calibration and every candidate of a library share one compiled function."""
-    fun = lambda c: (_residual(theta + c @ tangents, sim, lib, data, tooth),) * 2  # noqa: E731
+    fun = lambda c: (_residual(theta + c @ tangents, sim, lib, data, tooth),) * 2
     jac, r = jax.jacfwd(fun, has_aux=True)(jnp.zeros(tangents.shape[0]))
     return r, jac
 
 
 @eqx.filter_jit(compiler_options=OPTIMISED)
 def _lbfgs_step(c, state, theta, tangents, sim, lib, data, tooth):
-    fun = lambda v: _loss(v, theta, tangents, sim, lib, data, tooth)  # noqa: E731
+    fun = lambda v: _loss(v, theta, tangents, sim, lib, data, tooth)
     value, grad = optax.value_and_grad_from_state(fun)(c, state=state)
     updates, state = _OPT.update(grad, state, c, value=value, grad=grad, value_fn=fun)
     return optax.apply_updates(c, updates), state, value
@@ -186,8 +187,9 @@ class Problem:
         x = np.concatenate([np.asarray(u0, float), np.asarray(nu0, float)])
         r = self.residual(cand, x, tooth)
         jac = self.jacobian(cand, x, tooth, r)
-        cost, lam, i = float(r @ r), 1e-3, 0
-        for i in range(steps):
+        cost, lam, iters = float(r @ r), 1e-3, 1
+        for it in range(steps):
+            iters = it + 1
             g, h = jac.T @ r, jac.T @ jac
             d = np.diag(h).copy()
             d[d <= 0] = 1.0
@@ -208,7 +210,7 @@ class Problem:
                 break
             jac = self.jacobian(cand, x, tooth, r)
         p = len(cand.names)
-        return x[:p], x[p:], cost / self.data.size, i + 1
+        return x[:p], x[p:], cost / self.data.size, iters
 
     def residual(self, cand, x, tooth) -> np.ndarray:
         """The whitened residual of half A at x = (u, ν), the gain profiled (real: real and imaginary parts)."""
@@ -262,8 +264,9 @@ class Problem:
         t = jnp.asarray(float(tooth))
         c = jnp.zeros(self.n_tangents)
         state = _OPT.init(c)
-        last, i = np.inf, 0
-        for i in range(steps):
+        last, iters = np.inf, 1
+        for it in range(steps):
+            iters = it + 1
             new, state, v = _lbfgs_step(c, state, theta, tangents, self.sim, lib, self.data, t)
             v = float(v)
             if not np.all(np.isfinite(np.asarray(new))) or not math.isfinite(v):
@@ -274,7 +277,7 @@ class Problem:
             last = v
         x = x0 + np.asarray(c)[:x0.size]  # the padded rows are zero tangents: their coordinates never move θ
         p = len(cand.names)
-        return x[:p], x[p:], float(eqx.filter_jit(_loss)(c, theta, tangents, self.sim, lib, self.data, t)), i + 1
+        return x[:p], x[p:], float(eqx.filter_jit(_loss)(c, theta, tangents, self.sim, lib, self.data, t)), iters
 
 
 @dataclasses.dataclass
@@ -330,13 +333,15 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     """Diagnose a measured ``record`` (:class:`~jgear.discovery.Record`) against the ``case``'s model."""
     settings = Settings() if settings is None else settings
     candidates = default_candidates() if candidates is None else list(candidates)
-    say = progress or (lambda msg: None)
+    say = progress or stage  # stage lines print inside jgear.io.progress() (the command line), else nothing
     t_start = time.perf_counter()
     rpm = float(case.operating["pinion_speed_rpm"])
     z = tuple(int(v) for v in case.pair.teeth)
+    say(f"diagnosing {record.duration:.3g} s of {record.channel} at {rpm:g} rpm: measuring the record")
     features = measure(record.values, record.sample_rate, float(record.time[0]), rpm / 60.0, z, settings)
     data = Data.of(features)
     sim = build_simulator(case, features, record.sample_rate, record.channel, settings)
+    say("calibrating the nuisances (damping, stiffness scale, sensor gain) on the mesh harmonics")
     box = sim.nuisance_box(settings.damping_range, settings.stiffness_scale_range)
     prob = Problem(sim, data, candidates, box)
     w = np.concatenate([np.asarray(features.weight[s]) for s in SHAFTS])
@@ -350,8 +355,16 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         raise JGearError(f"diagnose: the solver failed on the baseline model (diffrax result {res0})")
     t_cal = time.perf_counter()
     say(f"calibrated: {sim.nuisance_values(nu)}, gain {g0:.4g}; chi2 A {ca0:.1f} B {cb0:.1f}")
+    failure = calibration_failure(sim.nuisance_values(nu), float(g0), settings)
+    if failure is not None:  # a degenerate baseline: no cause is named against it, no level is given against it
+        say(f"calibration failed: {failure}")
+        t_now = time.perf_counter()
+        return _assemble(prob, record, features, nu, g0, cb0, [], None,
+                         {"calibration": t_cal - t_start, "ranking": 0.0, "fitting": 0.0, "total": t_now - t_start},
+                         cb0, failure)
 
     # 2. ranking by the linearised signatures (3. the discrepancies are listed at the end)
+    say(f"ranking {len(candidates)} candidate causes by their linearised signatures")
     base, _ = prob.predict(none, np.zeros(0), nu)
     resid = np.concatenate([np.asarray(features.a[s]) - g0 * base[j] for j, s in enumerate(SHAFTS)])
     # the nuisances' own linearised signatures (gain, damping, stiffness scale) are projected out of the residual and
@@ -414,6 +427,7 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         cand, tooth = r["candidate"], r["tooth"] or 0
         t_c = time.perf_counter()
         best = None
+        say(f"fitting {cand.label}[{r['tooth']}] through the solver")
         starts = list(cand.starts(r["u_lin"]))
         probes = cand.probes()
         if probes is not None:  # a non-convex loss: the best points of a coarse grid start fits too
@@ -431,7 +445,8 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         phys = cand.physical(u)
         row = {"cause": cand.cause, "member": phys.pop("member", cand.member), "tooth": r["tooth"],
                "gain": (cb0 - cb) / cb0, "gain_nested": reduction / cb0, "parameters": phys, "misfit": cb,
-               "misfit_fit": ca, "rank_score": r["score"], "significant": significant, "nuisance": sim.nuisance_values(nu_c), "sensor_gain": g,
+               "misfit_fit": ca, "rank_score": r["score"], "significant": significant,
+               "nuisance": sim.nuisance_values(nu_c), "sensor_gain": g,
                "u": u, "nu": nu_c, "candidate": cand, "solver_result": res}
         row["uncertainty"] = _uncertainty(prob, cand, u, nu_c, tooth, ca, g)
         rows.append(row)
@@ -488,7 +503,8 @@ def _uncertainty(prob, cand, u, nu, tooth, chi2_a, gain, h: float = 1e-3):
     return out
 
 
-def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nested) -> Diagnosis:
+def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nested,
+              failure: str | None = None) -> Diagnosis:
     from ._discrepancies import conclusion, discrepancies
 
     sim, data = prob.sim, prob.data
@@ -514,8 +530,8 @@ def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nest
 
         tsa[s] = {"angle_deg": angle, "measured": wave(meas), "baseline": wave(g0 * base_pred[j]),
                   "extended": wave(g_ext * ext_pred[j])}
-    found = discrepancies(features, dict(zip(SHAFTS, base_pred)), g0)
-    clean = lambda row: {k: row.get(k) for k in ("cause", "member", "tooth", "gain", "gain_nested", "parameters",  # noqa: E731
+    found = discrepancies(features, dict(zip(SHAFTS, base_pred)), g0, calibrated=failure is None)
+    clean = lambda row: {k: row.get(k) for k in ("cause", "member", "tooth", "gain", "gain_nested", "parameters",
                                                  "uncertainty", "significant", "misfit", "rank_score")}
     report = {
         "cause": chosen["cause"] if chosen else "none",
@@ -528,6 +544,7 @@ def _assemble(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nest
         "candidates": [clean(r) for r in rows],
         "discrepancies": found,
         "nuisance": {**sim.nuisance_values(nu), "gain": g0},
+        "calibration": {"ok": failure is None, "reason": failure},
         "timing": timing,
         "record": {"file": record.source, "channel": record.channel, "sample_rate": record.sample_rate,
                    "duration": float(record.values.size / record.sample_rate)},

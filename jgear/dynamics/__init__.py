@@ -1,38 +1,41 @@
-"""Lumped-parameter gear dynamics solved with diffrax (issue #4)."""
+"""Lumped-parameter gear dynamics solved with diffrax."""
 
+from .. import _config as _config  # float64 on before any JAX computation
 from ._base import AbstractGearModel as AbstractGearModel
 from ._bending_torsion import BendingTorsionPair as BendingTorsionPair
-from ._four_inertia import (
-    BOILER_FEED_PUMP as BOILER_FEED_PUMP,
-    ApproximateConstraintDrive as ApproximateConstraintDrive,
-    boiler_feed_pump as boiler_feed_pump,
-    four_inertia_drive as four_inertia_drive,
-)
-from ._linear import Modes as Modes, linearised as linearised, natural_frequencies as natural_frequencies
-from ._mesh_interface import ConstantStiffness as ConstantStiffness, MeshInterface as MeshInterface, backlash as backlash
+from ._ehl_friction import MixedEHLFriction as MixedEHLFriction
+from ._ehl_friction import hertz_line_pressure as hertz_line_pressure
+from ._ehl_friction import xu_kahraman as xu_kahraman
+from ._fixed_grid import StepGrid as StepGrid
+from ._fixed_grid import aligned_grid as aligned_grid
+from ._fixed_grid import stack_grids as stack_grids
+from ._four_inertia import BOILER_FEED_PUMP as BOILER_FEED_PUMP
+from ._four_inertia import ApproximateConstraintDrive as ApproximateConstraintDrive
+from ._four_inertia import boiler_feed_pump as boiler_feed_pump
+from ._four_inertia import four_inertia_drive as four_inertia_drive
+from ._helical_housing import HelicalHousingSystem as HelicalHousingSystem
+from ._helical_housing import helical_example_pair as helical_example_pair
+from ._helical_housing import helical_example_system as helical_example_system
+from ._linear import Modes as Modes
+from ._linear import linearised as linearised
+from ._linear import natural_frequencies as natural_frequencies
+from ._mesh_interface import ConstantStiffness as ConstantStiffness
+from ._mesh_interface import MeshInterface as MeshInterface
+from ._mesh_interface import backlash as backlash
 from ._modulated_mesh import ModulatedMesh as ModulatedMesh
-from ._ehl_friction import MixedEHLFriction as MixedEHLFriction, hertz_line_pressure as hertz_line_pressure, xu_kahraman as xu_kahraman
-from ._helical_housing import (
-    HelicalHousingSystem as HelicalHousingSystem,
-    seed001_pair as seed001_pair,
-    seed001_system as seed001_system,
-)
-from ._fixed_grid import StepGrid as StepGrid, aligned_grid as aligned_grid, stack_grids as stack_grids
-from ._simulate import Response as Response, failed_cases as failed_cases, simulate as simulate
+from ._periodic import PeriodicOrbit as PeriodicOrbit
+from ._periodic import SpeedSweep as SpeedSweep
+from ._periodic import orbit_response as orbit_response
+from ._periodic import periodic_orbit as periodic_orbit
+from ._periodic import phase_portrait as phase_portrait
+from ._periodic import poincare_section as poincare_section
+from ._periodic import speed_sweep as speed_sweep
+from ._periodic import state_scale as state_scale
+from ._simulate import Response as Response
+from ._simulate import failed_cases as failed_cases
+from ._simulate import simulate as simulate
 from ._torsional import TorsionalPair as TorsionalPair
-from ._train import (
-    MeshStage as MeshStage,
-    TorsionalTrain as TorsionalTrain,
-    two_inertia_pair as two_inertia_pair,
-    two_stage_train as two_stage_train,
-)
-from ._periodic import (
-    PeriodicOrbit as PeriodicOrbit,
-    SpeedSweep as SpeedSweep,
-    orbit_response as orbit_response,
-    periodic_orbit as periodic_orbit,
-    phase_portrait as phase_portrait,
-    poincare_section as poincare_section,
-    speed_sweep as speed_sweep,
-    state_scale as state_scale,
-)
+from ._train import MeshStage as MeshStage
+from ._train import TorsionalTrain as TorsionalTrain
+from ._train import two_inertia_pair as two_inertia_pair
+from ._train import two_stage_train as two_stage_train

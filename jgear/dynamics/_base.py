@@ -15,6 +15,8 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..errors import JGearError
+from ..stiffness import ConstantStiffness
+from ._mesh_interface import MeshInterface
 
 
 def check_positive(name: str, value, allow_zero: bool = False):
@@ -67,11 +69,34 @@ class AbstractGearModel(eqx.Module):
     def mesh_frequency(self) -> Float[Array, ""]:
         """Mesh frequency f_m = z₁ n₁ / 60 (Hz)."""
 
-    def at_mean_stiffness(self, stiffness=None) -> "AbstractGearModel":
-        """The same model with its mesh at constant stiffness (default: the mean) and no gear errors: the linear
-        time-invariant system of the eigen-analysis. Models with several meshes or none override it."""
-        from ._mesh_interface import ConstantStiffness, MeshInterface
+    @abc.abstractmethod
+    def at_mean_stiffness(self, stiffness=None) -> AbstractGearModel:
+        """The same model with its mesh(es) at constant stiffness (default: the mean) and no gear errors: the linear
+        time-invariant system of the eigen-analysis."""
 
+
+class AbstractSingleMeshModel(AbstractGearModel):
+    """A model with one mesh (the field ``mesh``) driven at the pinion speed ``speed`` (rad/s): the shared jump
+    times and constant-stiffness form."""
+
+    mesh: eqx.AbstractVar[MeshInterface]
+    speed: eqx.AbstractVar[Float[Array, ""]]
+
+    @property
+    def state_dependent_mesh(self) -> bool:
+        """Whether the mesh is evaluated at the actual (state-dependent) pinion angle; then its jumps move with the
+        state and cannot be given to the solver in advance."""
+        return False
+
+    def jump_times(self, t1: float) -> np.ndarray:
+        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts`` and the jump-aligned
+        grid); only with the stiffness at the nominal angle."""
+        if self.state_dependent_mesh:
+            raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
+                             "depend on the state")
+        return self.mesh.jump_times(self.speed, t1)
+
+    def at_mean_stiffness(self, stiffness=None) -> AbstractGearModel:
         k = self.mesh.mean_stiffness() if stiffness is None else stiffness
         mesh = MeshInterface(ConstantStiffness(k), self.mesh.ratio, self.mesh.half_backlash)
         return eqx.tree_at(lambda m: m.mesh, self, mesh)

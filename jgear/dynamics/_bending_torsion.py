@@ -1,7 +1,8 @@
-"""The 6-DOF bending–torsion gear pair (seed 000): {x_p, y_p, θ_p, x_g, y_g, θ_g}.
+"""The 6-DOF bending–torsion gear pair of *Dynamic Modeling and Analysis of Cylindrical Gears
+with Faults* (the cylindrical-gear fault study): {x_p, y_p, θ_p, x_g, y_g, θ_g}.
 
 The line of action is y. With the vibratory rotations θ (the gears turn at Ω₁t + θ_p and Ω₁t/i + θ_g in their own
-senses) the mesh deflection is δ = y_p + r_b1 θ_p − y_g + r_b2 θ_g (seed 000), and the mesh force
+senses) the mesh deflection is δ = y_p + r_b1 θ_p − y_g + r_b2 θ_g (as in the study), and the mesh force
 F = Σ_i k_i(θ₁) f(δ − e − g_i, b) + c_m (δ̇ − ė). Here k_i and the gear errors e are evaluated at the pinion angle
 θ₁ = Ω₁t, or at its actual angle Ω₁t + θ_p with ``parametric=True`` (parametric excitation). Then
 
@@ -22,7 +23,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._base import AbstractGearModel, check_positive, step_time
+from .._members import MEMBERS
+from ._base import AbstractSingleMeshModel, check_positive, step_time
 from ._mesh_interface import MeshInterface
 
 
@@ -38,7 +40,7 @@ def _support(value) -> Float[Array, "2 2 2"]:
     return v
 
 
-class BendingTorsionPair(AbstractGearModel):
+class BendingTorsionPair(AbstractSingleMeshModel):
     """Args: mesh (MeshInterface), mass (m_p, m_g) kg, inertia (I_p, I_g) kg m², base_radius (r_b1, r_b2) m,
     support_stiffness / support_damping (N/m, N s/m: scalar, per member, 2×2 or per member 2×2), load F_m (N),
     speed Ω₁ (rad/s), damping_ratio ξ of the mesh, friction coefficient μ, teeth z₁ (static)."""
@@ -79,15 +81,9 @@ class BendingTorsionPair(AbstractGearModel):
         self.teeth = int(teeth)
         self.parametric = bool(parametric)
 
-    def jump_times(self, t1: float):
-        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts``); only with the
-        stiffness at the nominal angle (with the actual angle the jumps move with the state)."""
-        from ..errors import JGearError
-
-        if getattr(self, "parametric", False):
-            raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
-                             "depend on the state")
-        return self.mesh.jump_times(self.speed, t1)
+    @property
+    def state_dependent_mesh(self) -> bool:
+        return self.parametric
 
     @property
     def mesh_frequency(self):
@@ -104,7 +100,7 @@ class BendingTorsionPair(AbstractGearModel):
         return 2.0 * self.damping_ratio * jnp.sqrt(self.mesh.mean_stiffness() * self.equivalent_mass)
 
     def _angles(self, t, q):
-        """Pinion angle at which the mesh is evaluated: nominal Ω₁t (seed 000's k_m(t)), or the actual Ω₁t + θ_p
+        """Pinion angle at which the mesh is evaluated: nominal Ω₁t (the study's k_m(t)), or the actual Ω₁t + θ_p
         (``parametric``). The vibratory angle is ~δ/r_b (1e-4 rad against a 0.27 rad pitch), so the two differ
         little; but with the actual angle the engagement instants depend on the state, and gradients through an
         adaptive solver then miss the sensitivity of those jump times (discretise-then-differentiate). Use the
@@ -132,7 +128,8 @@ class BendingTorsionPair(AbstractGearModel):
         r1, r2 = self.base_radius
         xy = jnp.stack([q[0:2], q[3:5]])  # (member, [x, y])
         vxy = jnp.stack([qd[0:2], qd[3:5]])
-        support = jnp.einsum("mij,mj->mi", self.support_stiffness, xy) + jnp.einsum("mij,mj->mi", self.support_damping, vxy)
+        support = (jnp.einsum("mij,mj->mi", self.support_stiffness, xy)
+                   + jnp.einsum("mij,mj->mi", self.support_damping, vxy))
         ext = jnp.array([[fric, -force], [-fric, force]])
         acc_xy = (ext - support) / self.mass[:, None]
         acc_p = (r1 * self.load - r1 * force) / self.inertia[0]
@@ -158,7 +155,7 @@ class BendingTorsionPair(AbstractGearModel):
         theta_p = jax.vmap(self._angles)(t, q)
         e, _, _ = self.mesh.excitation(theta_p)
         out = {"dte": defl + e, "dynamic_mesh_force": force, "friction_force": fric}
-        for m, name in enumerate(("pinion", "gear")):
+        for m, name in enumerate(MEMBERS):
             for k, axis in enumerate(("x", "y")):
                 i = 3 * m + k
                 out[f"{name}_{axis}_displacement"] = q[:, i]

@@ -5,15 +5,15 @@
 
 with SR the slide-to-roll ratio (V_s / V_e, i.e. 2 V_s / (V₁ + V₂)), P_h the maximum Hertz pressure in **GPa**, V_e the
 entraining velocity (V₁ + V₂)/2 in m/s, ν₀ the inlet dynamic viscosity in mPa·s, R the effective radius of curvature
-in m and S the composite RMS roughness in µm (``shared/reference/formulas.md`` §8; Xu, Kahraman, Anderson & Maddock,
-J. Mech. Des. 129 (2007) 58–68, as transcribed there). With P_h in MPa, as one transcription's table says, μ would be
-~1e−77: the GPa reading is the one the authors' code uses.
+in m and S the composite RMS roughness in µm (Xu, Kahraman, Anderson & Maddock, J. Mech. Des.
+129 (2007) 58–68, as transcribed by a thesis and public code). With P_h in MPa, as one transcription's table
+says, μ would be ~1e−77: the GPa reading is the one the authors' code uses.
 
-Seed 001 prints the same nine rounded numbers in a different product, e^{b1} S^{b2} P_h^{b3} V_e^{b4} v_r^{b5} R^{b6}
-(S/S₀)^{b7} (P_h/P_h0)^{b8} (V_e/V_e0)^{b9}, whose reference values S₀, P_h0, V_e0 it never gives and which puts
-the viscosity nowhere; jgear follows the reference form above (two independent transcriptions agree on it). μ → 0 at the pitch point (SR → 0) through |SR|^{b3}:
-the friction changes sign there continuously, no clamp is needed. The fit covers roughly SR ≤ 1, P_h 0.5–1.5 GPa,
-V_e 1–25 m/s; outside that the regression is an extrapolation.
+The pitted-helical-gear paper prints the same nine rounded numbers in a different product, e^{b1} S^{b2} P_h^{b3}
+V_e^{b4} v_r^{b5} R^{b6} (S/S₀)^{b7} (P_h/P_h0)^{b8} (V_e/V_e0)^{b9}, whose reference values S₀, P_h0, V_e0 it never
+gives and which puts the viscosity nowhere; jgear follows the reference form above (two independent transcriptions agree
+on it). μ → 0 at the pitch point (SR → 0) through |SR|^{b3}: the friction changes sign there continuously, no clamp is
+needed. The fit covers roughly SR ≤ 1, P_h 0.5–1.5 GPa, V_e 1–25 m/s; outside that the regression is an extrapolation.
 """
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ def xu_kahraman(
     Args: slide_roll SR (sign ignored), hertz_pressure P_h (GPa), entraining_velocity V_e (m/s, > 0), radius R (m,
     > 0), viscosity ν₀ (mPa·s), roughness S (µm), coefficients b1…b9.
 
-    Example (formulas.md §8 check): ``xu_kahraman(0.1, 0.5, 10.0, 0.02, 10.0, 0.3)`` ≈ 0.0041.
+    Example (a plausibility check of the published coefficients): ``xu_kahraman(0.1, 0.5, 10.0, 0.02, 10.0, 0.3)`` ≈
+    0.0041.
     """
     b1, b2, b3, b4, b5, b6, b7, b8, b9 = coefficients
     sr = jnp.abs(jnp.asarray(slide_roll, dtype=float))
@@ -63,8 +64,8 @@ def hertz_line_pressure(
 
 class MixedEHLFriction(eqx.Module):
     """The Xu–Kahraman friction law of a lubricated contact: inlet viscosity ν₀ (mPa·s) and healthy composite RMS
-    roughness S (µm). ``model(SR, P_h [GPa], V_e, R, roughness_ratio)`` gives μ with S × roughness_ratio (seed 001's
-    pitting roughness change S_spall = S L / L_spall enters as the ratio L / L_spall)."""
+    roughness S (µm). ``model(SR, P_h [GPa], V_e, R, roughness_ratio)`` gives μ with S × roughness_ratio (the
+    pitted-helical-gear paper's pitting roughness change S_spall = S L / L_spall enters as the ratio L / L_spall)."""
 
     viscosity: Float[Array, ""]
     roughness: Float[Array, ""]

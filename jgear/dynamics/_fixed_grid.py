@@ -57,7 +57,7 @@ class StepGrid(eqx.Module):
             raise ValueError(f"StepGrid.padded: width {width} is below the grid's {self.width} steps per chunk")
         if extra == 0:
             return self
-        pad = lambda x: jnp.concatenate([x, jnp.repeat(x[..., -1:], extra, axis=-1)], axis=-1)  # noqa: E731
+        pad = lambda x: jnp.concatenate([x, jnp.repeat(x[..., -1:], extra, axis=-1)], axis=-1)
         return StepGrid(pad(self.times), pad(self.at_jump), self.outputs, self.n_out, self.n_pre)
 
 

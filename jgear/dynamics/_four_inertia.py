@@ -1,4 +1,5 @@
-"""Seed 004 (Lees, Friswell & Litak 2011): the four-inertia drive with gear errors as Fourier series.
+"""Lees, Friswell & Litak 2011, "Torsional vibration of machines with gear errors": the four-inertia drive with gear
+errors as Fourier series.
 
 Motor (1) –shaft k₁– gear (2) =mesh= gear (3) –shaft k₂– load (4). Angles are the vibratory rotations θ_i, each in
 its inertia's own sense of rotation (Lees measures φ₃ = −θ₃ in the sense of gear 2; his twist of the first shaft
@@ -13,7 +14,7 @@ which cannot be solved for θ₃ in closed form. Two forms:
   angles, e ≈ E(t) + e₂'(Ω₂t) θ₂ + e₃'(Ω₃t) θ₃, so θ₃ = a(t) + b(t) θ₂ with b = (R₂ − e₂')/(R₃ + e₃') and
   a = −E/(R₃ + e₃'). In Lees' notation D₂ = −N₂e₂'/R₂ and D₃ = −N₃e₃'/R₃ (the parametric terms, from the
   derivatives of the series) and E₂ + E₃ = N₃E/R₃ (the forcing). The equations for (θ₁, θ₂, θ₄) follow from
-  Lagrange's equations with this rheonomic constraint (derived here; the seed prints only the result for b
+  Lagrange's equations with this rheonomic constraint (derived here; the paper prints only the result for b
   constant, its eq. 4):
 
       I₁θ̈₁ + c₁(θ̇₁ − θ̇₂) + k₁(θ₁ − θ₂) + g₁θ̇₁ = T₁
@@ -29,9 +30,9 @@ which cannot be solved for θ₃ in closed form. Two forms:
 g₁, g₄ are the motor's and the load's speed–torque slopes (N m s/rad; an induction motor and a pump both have
 one). They fix the free train's rigid-body mode, which the parametric terms would otherwise pump.
 
-Seed corrections: the seed's damping matrix of the finite-stiffness form has +c₂ off the diagonal of the second
+Corrections to the paper: its damping matrix of the finite-stiffness form has +c₂ off the diagonal of the second
 shaft; a shaft's damping couples with −c₂ as its stiffness does (−k₂), which jgear uses. The boiler-feed-pump
-parameters are not in the seed (only its 45 Hz and 22.7 Hz shaft speeds and the error amplitudes):
+parameters are not in the paper (only its 45 Hz and 22.7 Hz shaft speeds and the error amplitudes):
 :func:`boiler_feed_pump` documents the values jgear chose.
 """
 
@@ -43,7 +44,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._members import MEMBERS
 from ..faults import FourierGearError
+from ..stiffness import AbstractMeshStiffness
 from ._base import AbstractGearModel, check_positive
 from ._mesh_interface import ConstantStiffness, MeshInterface
 from ._train import MeshStage, TorsionalTrain
@@ -175,7 +178,8 @@ def four_inertia_drive(inertia, base_radius, teeth, shaft_stiffness, shaft_dampi
     load (3). ``mesh_stiffness`` is a constant k_t (N/m) or any stiffness with ``contacts``; the motor's and the
     load's speed–torque slopes are dampers to ground. Same arguments as :class:`ApproximateConstraintDrive`."""
     r2, r3 = jnp.asarray(base_radius, dtype=float)
-    stiffness = mesh_stiffness if hasattr(mesh_stiffness, "contacts") else ConstantStiffness(mesh_stiffness)
+    stiffness = (mesh_stiffness if isinstance(mesh_stiffness, AbstractMeshStiffness)
+                 else ConstantStiffness(mesh_stiffness))
     mesh = MeshInterface(stiffness, teeth[1] / teeth[0], 0.0, errors)
     stage = MeshStage(mesh, base_radius, (1, 2), teeth[0], mesh_damping_ratio)
     k1, k2 = jnp.asarray(shaft_stiffness, dtype=float)
@@ -187,7 +191,7 @@ def four_inertia_drive(inertia, base_radius, teeth, shaft_stiffness, shaft_dampi
                           jnp.stack([c1, c2, g1, g4]), (stage,), torques, speed, parametric)
 
 
-#: Boiler-feed-pump drive of Lees et al.'s example. The seed gives the speeds (45 Hz and 22.7 Hz) and the error
+#: Boiler-feed-pump drive of Lees et al.'s example. The paper gives the speeds (45 Hz and 22.7 Hz) and the error
 #: amplitudes only; the rest is chosen by jgear [not from the paper]: N₂ = 57, N₃ = 113 teeth (45·57/113 = 22.70 Hz),
 #: module 6 mm (base radii 0.1607/0.3186 m), inertias motor 50, gears 2 and 8, pump 5 kg m², shafts 2e6 and 1e6
 #: N m/rad with 40 N m s/rad of damping each, motor and pump slopes 2e3 and 1e3 N m s/rad, 5 kN m drive torque; for
@@ -201,10 +205,10 @@ BOILER_FEED_PUMP = dict(
 
 
 def boiler_feed_pump_errors(base_radius, teeth) -> tuple[FourierGearError, FourierGearError]:
-    """Seed 004's gear errors: α₁ = 0.01 rad, α_N = 0.001 rad and α_i = 0.0001 rad for 1 < i < N (tooth phase),
-    β = 0, on both gears, as displacements along the line of action (a = α r_b / N)."""
+    """The gear errors of Lees et al.'s example: α₁ = 0.01 rad, α_N = 0.001 rad and α_i = 0.0001 rad for 1 < i < N
+    (tooth phase), β = 0, on both gears, as displacements along the line of action (a = α r_b / N)."""
     out = []
-    for member, r, n in zip(("pinion", "gear"), base_radius, teeth):
+    for member, r, n in zip(MEMBERS, base_radius, teeth):
         alphas = np.full(n, 1e-4)
         alphas[0], alphas[-1] = 1e-2, 1e-3
         out.append(FourierGearError.from_tooth_phase(member, tuple(range(1, n + 1)), alphas, np.zeros(n), r, n))
@@ -212,8 +216,9 @@ def boiler_feed_pump_errors(base_radius, teeth) -> tuple[FourierGearError, Fouri
 
 
 def boiler_feed_pump(form: str = "constraint", parametric: bool = True):
-    """The built-in example of seed 004: ``form`` "constraint" (:class:`ApproximateConstraintDrive`) or "finite"
-    (:func:`four_inertia_drive`), with the parametric terms on or off."""
+    """The boiler-feed-pump example of Lees, Friswell & Litak 2011: ``form`` "constraint"
+    (:class:`ApproximateConstraintDrive`) or "finite" (:func:`four_inertia_drive`), with the parametric terms on or
+    off."""
     p = BOILER_FEED_PUMP
     rb = tuple(0.5 * p["module"] * z * float(np.cos(np.radians(p["pressure_angle_deg"]))) for z in p["teeth"])
     errors = boiler_feed_pump_errors(rb, p["teeth"])
@@ -223,5 +228,6 @@ def boiler_feed_pump(form: str = "constraint", parametric: bool = True):
     if form == "constraint":
         return ApproximateConstraintDrive(**common)
     if form == "finite":
-        return four_inertia_drive(mesh_stiffness=p["mesh_stiffness"], mesh_damping_ratio=p["mesh_damping_ratio"], **common)
+        return four_inertia_drive(mesh_stiffness=p["mesh_stiffness"], mesh_damping_ratio=p["mesh_damping_ratio"],
+                                  **common)
     raise ValueError(f"form: 'constraint' or 'finite', got {form!r}")

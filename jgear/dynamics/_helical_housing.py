@@ -1,27 +1,29 @@
-"""The 13-DOF helical gear system with gearbox housing and mixed-EHL friction (seed 001 §4).
+"""The 13-DOF helical gear system with gearbox housing and mixed-EHL friction, after *Mesh Stiffness and
+Dynamics of Pitted Helical Gears* (the pitted-helical-gear paper; docs/references.md).
 
-q = {θ_M, θ_p, θ_g, θ_L, x_p, y_p, z_p, x_g, y_g, z_g, x_f, y_f, z_f}: motor, pinion, gear and load rotations (vibratory,
-each in its own running sense: the pinion turns at Ω₁t + θ_p, the gear at Ω₁t z₁/z₂ + θ_g), translations of pinion,
-gear and housing (x along the common pitch-circle tangent, y along the line of centres, z axial). The transverse line
-of action is l = (cos α, sin α, 0), α the working transverse pressure angle, and the tooth normal is
-n = (cos β_b cos α, cos β_b sin α, sin β_b) (seed 001's components F cos β_b cos α, F cos β_b sin α, F sin β_b).
+q = {θ_M, θ_p, θ_g, θ_L, x_p, y_p, z_p, x_g, y_g, z_g, x_f, y_f, z_f}: motor, pinion, gear and load rotations
+(vibratory, each in its own running sense: the pinion turns at Ω₁t + θ_p, the gear at Ω₁t z₁/z₂ + θ_g),
+translations of pinion, gear and housing (x along the common pitch-circle tangent, y along the line of centres, z
+axial). The transverse line of action is l = (cos α, sin α, 0), α the working transverse pressure angle, and the
+tooth normal is
+n = (cos β_b cos α, cos β_b sin α, sin β_b) (the paper's components F cos β_b cos α, F cos β_b sin α, F sin β_b).
 
 The normal mesh deflection is the projection on n of the pinion's contact-point displacement minus the gear's,
 
-    δ_t = r_bp θ_p − r_bg θ_g + (x_p − x_g) cos α + (y_p − y_g) sin α          (seed 001's δ_t, transverse)
+    δ_t = r_bp θ_p − r_bg θ_g + (x_p − x_g) cos α + (y_p − y_g) sin α          (the paper's δ_t, transverse)
     δ_n = δ_t cos β_b + (z_p − z_g) sin β_b − e(θ)
 
 and the normal mesh force F = Σ_slices k_i f(δ_n − g_i, b) + c_m δ̇_n (k_i of every slice of every pair from the
 stiffness table, b the half backlash, c_m = 2ξ√(k̄ m_e / cos²β_b), m_e = I_p I_g / (I_p r_bg² + I_g r_bp²)). The gear
 receives +F n, the pinion −F n; the moments on the rotations are ∓r_b F cos β_b. This is the virtual work of
-½ k δ_n², so the equations are symmetric (seed 001 instead writes δ_m = δ_t / cos β_b with the moment R_b F, which is
+½ k δ_n², so the equations are symmetric (the paper instead writes δ_m = δ_t / cos β_b with the moment R_b F, which is
 not the gradient of any potential, and c_m with R_bp² R_bg² in the numerator, which is not a damping in N s/m).
 
 Friction per slice: F_f,i = μ_i F_i, μ_i = Xu–Kahraman(SR_i, P_h,i, V_e,i, R_i, S) (:mod:`._ehl_friction`) with the
 slice load F_i (its share of the mesh force), the contact point's roll lengths ρ₁ = r_bp (tan α + θ_loc),
 ρ₂ = T₁T₂ − ρ₁, surface speeds V₁ = Ω₁ρ₁, V₂ = Ω₂ρ₂, V_e = (V₁ + V₂)/2, SR = (V₁ − V₂)/V_e, normal radius
 R = ρ₁ρ₂ / ((ρ₁ + ρ₂) cos β_b), P_h the Hertz pressure of F_i on the slice's contact length (Δw − pit loss)/cos β_b,
-and the pitted pair's roughness raised to S L / L_spall (seed 001; L, L_spall its contact length without and with
+and the pitted pair's roughness raised to S L / L_spall (the paper's; L, L_spall its contact length without and with
 the pits). Friction acts along t = (sin α, −cos α, 0), the direction of both surfaces' transverse speeds: on the
 pinion −Σ μ_i F_i sgn(V₁ − V₂) t, on the gear the opposite, which changes sign at the pitch point; its moments are
 M_p = −Σ μ_i F_i sgn ρ₁ and M_g = +Σ μ_i F_i sgn ρ₂.
@@ -48,9 +50,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._members import MEMBERS
 from ..errors import JGearError
 from ..stiffness import MeshStiffnessTable
-from ._base import AbstractGearModel, check_positive, step_time
+from ._base import AbstractSingleMeshModel, check_positive, step_time
 from ._ehl_friction import MixedEHLFriction, hertz_line_pressure
 from ._mesh_interface import MeshInterface, backlash
 
@@ -63,7 +66,8 @@ def _per_member(value, name) -> Float[Array, "2 3"]:
     v = jnp.asarray(value, dtype=float)
     v = jnp.broadcast_to(v, (2, 3)) if v.ndim < 2 else v
     if v.shape != (2, 3):
-        raise JGearError(f"{name}: expected one value, (x, y, z) or [[pinion x, y, z], [gear x, y, z]], got shape {v.shape}")
+        raise JGearError(f"{name}: expected one value, (x, y, z) or [[pinion x, y, z], [gear x, y, z]], "
+                         f"got shape {v.shape}")
     return v
 
 
@@ -87,8 +91,8 @@ class MeshState(eqx.Module):
     deflection: Float[Array, ""]
 
 
-class HelicalHousingSystem(AbstractGearModel):
-    """Seed 001's 13-DOF helical gear pair on bearings in a housing bolted to the ground, with mixed-EHL friction.
+class HelicalHousingSystem(AbstractSingleMeshModel):
+    """The 13-DOF helical gear pair on bearings in a housing bolted to the ground, with mixed-EHL friction.
 
     Args:
         mesh: :class:`MeshInterface` whose stiffness is a :class:`~jgear.stiffness.MeshStiffnessTable` of the helical
@@ -103,7 +107,7 @@ class HelicalHousingSystem(AbstractGearModel):
         friction: :class:`MixedEHLFriction` or None (no friction).
 
     Example:
-        >>> model = seed001_system()                    # 34/52, m_n 2 mm, β 15°, 100 N m, 6000 rpm
+        >>> model = helical_example_system()            # 34/52, m_n 2 mm, β 15°, 100 N m, 6000 rpm
         >>> r = simulate(model, 0.02, 51200.0, 0.01, steps_per_sample=2)
         >>> r.channels["housing_y_acceleration"]
     """
@@ -150,7 +154,7 @@ class HelicalHousingSystem(AbstractGearModel):
         if friction is not None and not isinstance(mesh.stiffness, MeshStiffnessTable):
             raise JGearError("system.friction: per-slice friction needs a MeshStiffnessTable mesh (jgear.stiffness."
                              "tabulate); pass friction=None for a constant stiffness")
-        f = lambda v: jnp.asarray(v, dtype=float)  # noqa: E731
+        f = lambda v: jnp.asarray(v, dtype=float)
         self.mesh, self.pair = mesh, pair
         self.inertia, self.mass = f(inertia), f(mass)
         self.coupling_stiffness = jnp.broadcast_to(f(coupling_stiffness), (2,))
@@ -200,7 +204,8 @@ class HelicalHousingSystem(AbstractGearModel):
 
     @property
     def equivalent_mass(self) -> Float[Array, ""]:
-        """Torsional equivalent mass along the normal, m_e / cos²β_b with m_e = I_p I_g / (I_p r_bg² + I_g r_bp²), kg."""
+        """Torsional equivalent mass along the normal, m_e / cos²β_b with m_e = I_p I_g / (I_p r_bg² + I_g r_bp²),
+        kg."""
         rb = self.pair.base_radius
         ip, ig = self.inertia[1], self.inertia[2]
         return ip * ig / (ip * rb[1] ** 2 + ig * rb[0] ** 2) / jnp.cos(self.pair.base_helix_angle) ** 2
@@ -208,10 +213,6 @@ class HelicalHousingSystem(AbstractGearModel):
     @property
     def mesh_damping(self) -> Float[Array, ""]:
         return 2.0 * self.damping_ratio * jnp.sqrt(self.mesh.mean_stiffness() * self.equivalent_mass)
-
-    def jump_times(self, t1: float):
-        """Times in (0, t1) where a slice enters or leaves contact (for ``simulate``'s jump-aligned grid)."""
-        return self.mesh.jump_times(self.speed, t1)
 
     # ---- mesh -------------------------------------------------------------------------------
     def mesh_state(self, t, q, qd, with_friction: bool = True) -> MeshState:
@@ -240,9 +241,9 @@ class HelicalHousingSystem(AbstractGearModel):
         p = self.pair
         # The slice's contact width and its touching decision come from the stiffness (contact_details), not
         # recomputed here as slice_width − lost: with a pit edge on a slice boundary (6 slices, the 8 mm pit of
-        # seed 001) the pit covers a slice up to rounding, the stiffness saw a 1-ulp width (4.3e-19 m, k = 7.5e-8 N/m,
-        # touching) and this recomputation rounded to exactly 0, so P_h = √(F_i / 0 …) = inf and μ = NaN, and the
-        # vmapped batch went non-finite. A width below 1e-9 of the slice is now no contact everywhere
+        # the helical example) the pit covers a slice up to rounding, the stiffness saw a 1-ulp width (4.3e-19 m,
+        # k = 7.5e-8 N/m, touching) and this recomputation rounded to exactly 0, so P_h = √(F_i / 0 …) = inf and
+        # μ = NaN, and the vmapped batch went non-finite. A width below 1e-9 of the slice is now no contact everywhere
         # (jgear.stiffness._mesh.remaining_width), and the width here is > 0 wherever the slice touches.
         touching = left > 0.0  # (P, S), exactly where k > 0
         inside = (local >= table.window[0]) & (local < table.window[1])
@@ -293,7 +294,8 @@ class HelicalHousingSystem(AbstractGearModel):
         bg = self.bearing_stiffness[1] * (xg - xf) + self.bearing_damping[1] * (vg - vf)
         mesh = s.force * n + s.friction_signed * tan  # on the gear
         bolts = self.n_bolts * (self.bolt_stiffness * xf + self.bolt_damping * vf)
-        acc = jnp.concatenate([(-mesh - bp) / self.mass[0], (mesh - bg) / self.mass[1], (bp + bg - bolts) / self.mass[2]])
+        acc = jnp.concatenate([(-mesh - bp) / self.mass[0], (mesh - bg) / self.mass[1],
+                               (bp + bg - bolts) / self.mass[2]])
         return jnp.concatenate([rot, acc]), s
 
     def __call__(self, t, y, args=None):
@@ -307,7 +309,7 @@ class HelicalHousingSystem(AbstractGearModel):
         taken up by turning motor and pinion)."""
         no_gap = eqx.tree_at(lambda m: m.mesh.half_backlash, self, jnp.zeros(()))
         zero = jnp.zeros(13)
-        f = lambda q: no_gap._accelerations(jnp.zeros(()), q, zero, with_friction=False)[0]  # noqa: E731
+        f = lambda q: no_gap._accelerations(jnp.zeros(()), q, zero, with_friction=False)[0]
         # linearise inside the contact (the backlash function has zero slope at δ = 0); the system is affine there
         guess = zero.at[1].set(self.static_force / (self.mesh.stiffness(jnp.zeros(())) * self.pair.base_radius[0]))
         b, lin = jax.linearize(f, guess)
@@ -323,7 +325,8 @@ class HelicalHousingSystem(AbstractGearModel):
             ts = (jnp.arange(16) + 0.5) / 16 / self.mesh_frequency
             s = jax.vmap(lambda t: self.mesh_state(t, q, zero))(ts)
             loss = jnp.mean(s.pinion_moment + s.gear_moment / self.ratio)
-            omega = jnp.where(self.motor_damping > 0, loss / jnp.where(self.motor_damping > 0, self.motor_damping, 1.0), 0.0)
+            omega = jnp.where(self.motor_damping > 0,
+                              loss / jnp.where(self.motor_damping > 0, self.motor_damping, 1.0), 0.0)
         else:
             omega = jnp.zeros(())
         return jnp.concatenate([q, (omega * rigid), jnp.zeros(9)])
@@ -352,7 +355,7 @@ class HelicalHousingSystem(AbstractGearModel):
         for i, name in enumerate(("motor", "pinion", "gear", "load")):
             out[f"{name}_angular_velocity"] = qd[:, i]
             out[f"{name}_angular_acceleration"] = qdd[:, i]
-        for m, name in enumerate(("pinion", "gear", "housing")):
+        for m, name in enumerate((*MEMBERS, "housing")):
             for k, axis in enumerate("xyz"):
                 i = 4 + 3 * m + k
                 out[f"{name}_{axis}_displacement"] = q[:, i]
@@ -368,22 +371,23 @@ def _disc(pair, member, density):
     return m, 0.5 * m * (r**2 + ri**2)
 
 
-def seed001_pair(helix_angle_deg: float = 15.0):
-    """Seed 001's Table 1 pair: 34/52, m_n 2 mm, b 12 mm, α_n 20°, β 15°, E 2.0e11 Pa, ν 0.3, bore radius 15 mm."""
+def helical_example_pair(helix_angle_deg: float = 15.0):
+    """The pitted-helical-gear paper's Table 1 pair: 34/52, m_n 2 mm, b 12 mm, α_n 20°, β 15°, E 2.0e11 Pa, ν 0.3,
+    bore radius 15 mm."""
     from ..geometry import GearPair
 
     return GearPair((34, 52), 2e-3, math.radians(20.0), 12e-3, helix_angle=math.radians(helix_angle_deg),
                     young=2.0e11, poisson=0.3, bore_radius=(0.015, 0.015))
 
 
-def seed001_system(faults=(), n_slices: int = 8, friction=None, pair=None, torque=100.0, rpm=6000.0,
-                   n_nodes: int = 65, table=None, **overrides) -> HelicalHousingSystem:
-    """Seed 001's 13-DOF system: Table 1 pair (100 N m, 6000 rpm: f_m = 3400 Hz) with the values seed 001 does not give
-    chosen here (``overrides`` replaces any :class:`HelicalHousingSystem` argument):
+def helical_example_system(faults=(), n_slices: int = 8, friction=None, pair=None, torque=100.0, rpm=6000.0,
+                           n_nodes: int = 65, table=None, **overrides) -> HelicalHousingSystem:
+    """The pitted-helical-gear paper's 13-DOF system: its Table 1 pair (100 N m, 6000 rpm: f_m = 3400 Hz) with the
+    values the paper does not give chosen here (``overrides`` replaces any :class:`HelicalHousingSystem` argument):
 
     * gear bodies: steel discs (7850 kg/m³) between the 15 mm bore and the pitch circle: m_p 0.301 kg,
       I_p 2.20e-4 kg m², m_g 0.785 kg, I_g 1.23e-3 kg m²; motor I_M 0.02 kg m², load I_L 0.05 kg m²;
-    * couplings: the torsional stiffness G π D⁴ / (32 L) of seed 001's Table 4 shafts (70 mm × Ø50 mm and
+    * couplings: the torsional stiffness G π D⁴ / (32 L) of the paper's Table 4 shafts (70 mm × Ø50 mm and
       85 mm × Ø60 mm, G = 80 GPa): 7.01e5 and 1.20e6 N m/rad, damping 2 N m s/rad;
     * bearings (pinion and gear to housing): 1e8, 1e8, 5e7 N/m in x, y, z, damping 1e3, 1e3, 5e2 N s/m;
     * housing 10 kg on four bolts of 5e7, 5e7, 1e8 N/m and 2e3 N s/m each (x, y, z);
@@ -395,10 +399,10 @@ def seed001_system(faults=(), n_slices: int = 8, friction=None, pair=None, torqu
     """
     from ..stiffness import MeshStiffness, tabulate
 
-    pair = seed001_pair() if pair is None else pair
+    pair = helical_example_pair() if pair is None else pair
     mp, ip = _disc(pair, 0, 7850.0)
     mg, ig = _disc(pair, 1, 7850.0)
-    shaft = lambda d, length: 8.0e10 * math.pi * d**4 / 32.0 / length  # noqa: E731
+    shaft = lambda d, length: 8.0e10 * math.pi * d**4 / 32.0 / length
     if table is None:  # any stiffness with ``contacts`` (a ConstantStiffness runs without friction)
         table = tabulate(MeshStiffness(pair, n_slices=n_slices, faults=tuple(faults)), n_nodes)
     if friction is None:

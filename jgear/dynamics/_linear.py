@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
-
 
 
 class Modes(eqx.Module):

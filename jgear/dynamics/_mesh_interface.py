@@ -17,8 +17,12 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from ..stiffness import AbstractMeshStiffness
+from ..stiffness import ConstantStiffness as ConstantStiffness
 
-def backlash(x: Float[ArrayLike, "..."], half: Float[ArrayLike, ""], gap: Float[ArrayLike, "..."] = 0.0) -> Float[Array, "..."]:
+
+def backlash(x: Float[ArrayLike, "..."], half: Float[ArrayLike, ""],
+             gap: Float[ArrayLike, "..."] = 0.0) -> Float[Array, "..."]:
     """f(x, b, g): the elastic deflection of one contact (m) at approach x with half backlash b ≥ 0 and a drive-flank
     gap g (a profile deviation): x − b − g on the drive flank, x + b on the back flank, 0 in between. Before, a gap
     entered as f(x − g, b), which with b = 0 let a pair whose gap exceeds the approach pull in tension (at a 15 µm tip
@@ -27,26 +31,10 @@ def backlash(x: Float[ArrayLike, "..."], half: Float[ArrayLike, ""], gap: Float[
     return jnp.maximum(x - half - gap, 0.0) + jnp.minimum(x + half, 0.0)
 
 
-class ConstantStiffness(eqx.Module):
-    """A mesh of constant stiffness k (N/m): the reference system of the tests and of linear analyses."""
-
-    stiffness: Float[Array, ""]
-
-    def __init__(self, stiffness):
-        self.stiffness = jnp.asarray(stiffness, dtype=float)
-
-    def contacts(self, theta):
-        shape = jnp.shape(theta) + (1, 1)
-        return jnp.broadcast_to(self.stiffness, shape), jnp.zeros(shape)
-
-    def __call__(self, theta):
-        return jnp.broadcast_to(self.stiffness, jnp.shape(theta))
-
-
 class MeshInterface(eqx.Module):
     """Stiffness (``contacts(θ)``), half backlash (m), gear errors (tuple of FourierGearError) and the gear ratio."""
 
-    stiffness: eqx.Module
+    stiffness: AbstractMeshStiffness
     half_backlash: Float[Array, ""]
     errors: tuple
     mean: Float[Array, ""] | None
@@ -59,7 +47,9 @@ class MeshInterface(eqx.Module):
         self.errors = tuple(errors)
         self.mean = mean
 
-    def excitation(self, theta: Float[ArrayLike, "..."]) -> tuple[Float[Array, "..."], Float[Array, "..."], Float[Array, "..."]]:
+    def excitation(
+        self, theta: Float[ArrayLike, "..."]
+    ) -> tuple[Float[Array, "..."], Float[Array, "..."], Float[Array, "..."]]:
         """(e, de/dθ, d²e/dθ²) of the gear errors at pinion angle θ (the gear turns at θ/ratio), m and m/rad^n."""
         theta = jnp.asarray(theta, dtype=float)
         e = de = d2e = jnp.zeros_like(theta)
@@ -71,7 +61,9 @@ class MeshInterface(eqx.Module):
             d2e = d2e + err.second_derivative(phi) * scale**2
         return e, de, d2e
 
-    def member_excitation(self, pinion_angle, gear_angle) -> tuple[Float[Array, "..."], Float[Array, "..."], Float[Array, "..."]]:
+    def member_excitation(
+        self, pinion_angle, gear_angle
+    ) -> tuple[Float[Array, "..."], Float[Array, "..."], Float[Array, "..."]]:
         """(e, ∂e/∂φ_p, ∂e/∂φ_g) of the gear errors with each member at its own angle (rad): the form a model
         needs when the gears' actual angles are not locked together (Lees et al.'s parametric terms)."""
         pinion_angle = jnp.asarray(pinion_angle, dtype=float)
@@ -97,8 +89,6 @@ class MeshInterface(eqx.Module):
         elastic = (k * backlash(deflection[..., None, None], self.half_backlash, gap)).sum((-1, -2))
         in_contact = jnp.abs(deflection) > self.half_backlash
         force = elastic + jnp.where(in_contact, damping * rate, 0.0)
-        if not hasattr(self.stiffness, "local_angles"):
-            return force, jnp.zeros(jnp.shape(theta))
         s = jnp.sign(self.stiffness.local_angles(theta))
         total = k.sum((-1, -2))
         return force, (k * s).sum((-1, -2)) / jnp.where(total > 0, total, 1.0)
@@ -111,10 +101,6 @@ class MeshInterface(eqx.Module):
     def jump_times(self, speed, t1: float):
         """Times in (0, t1) where the stiffness jumps (tooth engagement) at the nominal pinion angle Ω t (s; NumPy,
         concrete: compute them outside jit and pass them to :func:`simulate`'s ``jump_ts``)."""
-        import numpy as np
-
-        if not hasattr(self.stiffness, "jump_angles"):
-            return np.zeros(0)
         speed = float(speed)
         return self.stiffness.jump_angles(speed * float(t1)) / speed
 
@@ -135,5 +121,6 @@ def prepare(model):
     """``model`` with the mean stiffness of each of its meshes cached (evaluated once, not at every step)."""
     import jax
 
-    is_mesh = lambda x: isinstance(x, MeshInterface)  # noqa: E731
-    return jax.tree_util.tree_map(lambda x: x.with_mean() if is_mesh(x) and x.mean is None else x, model, is_leaf=is_mesh)
+    is_mesh = lambda x: isinstance(x, MeshInterface)
+    return jax.tree_util.tree_map(lambda x: x.with_mean() if is_mesh(x) and x.mean is None else x, model,
+                                  is_leaf=is_mesh)

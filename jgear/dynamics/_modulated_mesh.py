@@ -4,7 +4,8 @@ A gear whose geometric centre is offset by A from its axis moves its teeth by A 
 action (the transmission error of :func:`jgear.faults.eccentricity`, given to the mesh interface as a gear error)
 and by Δa = A sin(θ_m + φ) along the line of centres. A larger centre distance shortens the path of contact at the
 approach end, where the line of action meets the gear's tip circle: every pair engages Δa / (r_b1 sin α_t) of pinion
-angle later (Δa at the pair's nominal engagement) (:meth:`jgear.stiffness.MeshStiffnessTable.contacts`'s ``start_shift``), while the end of contact at the
+angle later (Δa at the pair's nominal engagement) (:meth:`jgear.stiffness.MeshStiffnessTable.contacts`'s
+``start_shift``), while the end of contact at the
 pinion tip stays. This once-per-revolution change of the contact ratio modulates the mesh stiffness and puts
 sidebands at the eccentric member's shaft order around the mesh harmonics; the transmission error alone, at one order
 of the shaft, is absorbed by the free rotation and barely reaches the bearings. The change of the operating pressure
@@ -18,15 +19,16 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from ..faults import FourierGearError
+from ..stiffness import AbstractMeshStiffness, MeshStiffnessTable
 
 
-class ModulatedMesh(eqx.Module):
+class ModulatedMesh(AbstractMeshStiffness):
     """``scale`` · the contacts of ``table`` with the centre distance changed by ``centre_offset`` (a constant, m)
     plus ``centre_distance`` (a :class:`~jgear.faults.FourierGearError` of its member's angle, m). ``factor`` =
     1 / (r_b1 sin α_t) (1/m); ``ratio`` = z₂/z₁ (static). Scale 1 and no centre-distance change are the table
     itself."""
 
-    table: eqx.Module
+    table: MeshStiffnessTable
     scale: Float[Array, ""]
     centre_distance: FourierGearError
     centre_offset: Float[Array, ""]

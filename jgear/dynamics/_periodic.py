@@ -1,5 +1,6 @@
 """Periodic steady states of the gear models: stroboscopic Poincaré sections, shooting for periodic orbits with their
-Floquet multipliers, and speed sweeps by continuation (the jumps and hysteresis of the backlash nonlinearity, seed 003).
+Floquet multipliers, and speed sweeps by continuation (the jumps and hysteresis of the backlash
+nonlinearity).
 
 Without faults and rotation-order gear errors the models are periodic in time with the mesh period T_m = 1/f_m (the
 stiffness and the tooth-meshing errors repeat every tooth), so their steady states are T-periodic orbits with
@@ -456,13 +457,13 @@ def phase_portrait(
     """
     import numpy as np
 
-    from ..plotting import _plt
+    from ..plotting import pyplot
 
     x = np.asarray(response.channels[displacement])
     v = np.asarray(response.channels[velocity])
     fig = None
     if ax is None:
-        plt = _plt()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(5, 4))
     ax.plot(x * 1e6, v, lw=0.8)
     if section is not None:
@@ -478,5 +479,5 @@ def phase_portrait(
     if fig is not None and path is not None:
         fig.tight_layout()
         fig.savefig(path, dpi=120)
-        _plt().close(fig)
+        pyplot().close(fig)
     return ax

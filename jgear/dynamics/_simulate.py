@@ -16,8 +16,8 @@ from jaxtyping import Array, Float
 
 from ..errors import JGearError
 from ._base import AbstractGearModel
-from ._mesh_interface import prepare
 from ._fixed_grid import StepGrid, aligned_grid, solve_on_grid, throw_if_failed
+from ._mesh_interface import prepare
 
 
 class Response(eqx.Module):
@@ -110,7 +110,8 @@ def simulate(
                 raise JGearError("simulate.jump_ts: the operating point is traced (jit/vmap); compute "
                                  "model.jump_times(t1) outside and pass it")
             jump_ts = model.jump_times(transient + n / sample_rate)
-        grid = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample), np.asarray(jump_ts))
+        grid = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample),
+                            np.asarray(jump_ts))
     if grid is not None:
         if stepsize_controller is not None:
             raise JGearError("simulate.grid: a fixed-grid solve takes no step-size controller")
@@ -122,7 +123,8 @@ def simulate(
     controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
     if jump_ts is not None:
         if not isinstance(controller, diffrax.AbstractAdaptiveStepSizeController):
-            raise JGearError("simulate.jump_ts: needs an adaptive step-size controller (a StepTo grid should hold them)")
+            raise JGearError("simulate.jump_ts: needs an adaptive step-size controller "
+                             "(a StepTo grid should hold them)")
         controller = diffrax.ClipStepSizeController(controller, jump_ts=jnp.asarray(jump_ts, dtype=float))
     if isinstance(controller, diffrax.StepTo):
         dt0 = None
@@ -133,7 +135,8 @@ def simulate(
         diffrax.ODETerm(model),
         solver,
         t0=0.0,
-        t1=transient + n / sample_rate,  # one sample past the last saved time (diffrax rejects ts[-1] = t1 at some lengths)
+        # one sample past the last saved time (diffrax rejects ts[-1] = t1 at some lengths)
+        t1=transient + n / sample_rate,
         dt0=dt0,
         y0=y0,
         saveat=diffrax.SaveAt(ts=ts),

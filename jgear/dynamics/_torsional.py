@@ -1,4 +1,5 @@
-"""Torsional gear pair in the line-of-action coordinate with backlash (seed 003).
+"""Torsional gear pair in the line-of-action coordinate with backlash (as in *Influence of Tooth Profile
+Errors on the Dynamic Characteristics of Spur Gear Transmission Systems*).
 
     m_e ẍ + c_m ẋ + k(θ) f(x, b) = F_m − m_e ë,   x = r_b1 θ₁ − r_b2 θ₂ − e,
 
@@ -14,11 +15,11 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._base import AbstractGearModel, check_positive, step_time
+from ._base import AbstractSingleMeshModel, check_positive, step_time
 from ._mesh_interface import MeshInterface
 
 
-class TorsionalPair(AbstractGearModel):
+class TorsionalPair(AbstractSingleMeshModel):
     """Args: mesh (MeshInterface), inertia (I₁, I₂) kg m², base_radius (r_b1, r_b2) m, load F_m (N), speed Ω₁
     (rad/s), damping_ratio ξ."""
 
@@ -52,16 +53,6 @@ class TorsionalPair(AbstractGearModel):
     @property
     def mesh_damping(self) -> Float[Array, ""]:
         return 2.0 * self.damping_ratio * jnp.sqrt(self.mesh.mean_stiffness() * self.equivalent_mass)
-
-    def jump_times(self, t1: float):
-        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts``); only with the
-        stiffness at the nominal angle (with the actual angle the jumps move with the state)."""
-        from ..errors import JGearError
-
-        if getattr(self, "parametric", False):
-            raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
-                             "depend on the state")
-        return self.mesh.jump_times(self.speed, t1)
 
     @property
     def mesh_frequency(self):

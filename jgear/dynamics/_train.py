@@ -1,4 +1,5 @@
-"""Torsional gear trains: inertias joined by shafts (torsional springs) and gear meshes (seeds 002, 003, 004).
+"""Torsional gear trains: inertias joined by shafts (torsional springs) and gear meshes (after the profile-error
+papers and Lees, Friswell & Litak 2011; docs/references.md).
 
 Every angle θ_i is the vibratory rotation of inertia i in its own sense of rotation (the inertia turns at
 Ω_i t + θ_i). A mesh s between driver i and driven j has the dynamic transmission error along its line of action
@@ -15,8 +16,9 @@ with ∂w/∂θ_i = r_i − ∂e/∂φ_i and ∂w/∂θ_j = −r_j − ∂e/∂�
 (``parametric=True``: the modified lever arm of an erroneous tooth; Lees et al.'s parametric terms D(t) come from
 it), and r_i, −r_j otherwise. A shaft to ground (j = −1) is a spring to a reference turning at the nominal speed.
 
-Built from it: the coupled two-inertia pair of seed 003 (shaft springs to ground), the two-stage train of seeds
-002/003 (intermediate shaft), and the finite-mesh-stiffness form of seed 004's four-inertia drive.
+Built from it: the coupled two-inertia pair of the spur profile-error paper (shaft springs to ground), the two-stage
+train of the profile-error papers (intermediate shaft), and the finite-mesh-stiffness form of Lees, Friswell &
+Litak's four-inertia drive.
 """
 
 from __future__ import annotations
@@ -57,7 +59,8 @@ def _speed_ratios(n: int, shafts, stages) -> tuple[float, ...]:
     (Ω_j = Ω_i / ratio); a loop with a contradiction or an unconnected inertia is an error."""
     ratio = [None] * n
     ratio[0] = 1.0
-    links = [(i, j, 1.0) for i, j in shafts if j >= 0] + [(s.members[0], s.members[1], 1.0 / s.mesh.ratio) for s in stages]
+    links = ([(i, j, 1.0) for i, j in shafts if j >= 0]
+             + [(s.members[0], s.members[1], 1.0 / s.mesh.ratio) for s in stages])
     for _ in range(n):
         for i, j, r in links:
             for a, b, f in ((i, j, r), (j, i, 1.0 / r)):
@@ -192,7 +195,8 @@ class TorsionalTrain(AbstractGearModel):
         return jnp.concatenate([q, jnp.zeros(n)])
 
     def at_mean_stiffness(self, stiffness=None):
-        ks = [None] * len(self.stages) if stiffness is None else list(jnp.broadcast_to(jnp.asarray(stiffness, float), (len(self.stages),)))
+        ks = ([None] * len(self.stages) if stiffness is None
+              else list(jnp.broadcast_to(jnp.asarray(stiffness, float), (len(self.stages),))))
         stages = []
         for s, k in zip(self.stages, ks):
             k = s.mesh.mean_stiffness() if k is None else k
@@ -214,7 +218,7 @@ class TorsionalTrain(AbstractGearModel):
             out[f"shaft{k + 1}_twist"] = q[:, i] - (q[:, j] if j >= 0 else 0.0)
             out[f"shaft{k + 1}_twist_rate"] = qd[:, i] - (qd[:, j] if j >= 0 else 0.0)
         for m, s in enumerate(self.stages):
-            delta = jax.vmap(lambda tt, qq, vv: self._mesh(s, tt, qq, vv)[5])(t, q, qd)
+            delta = jax.vmap(lambda tt, qq, vv, s=s: self._mesh(s, tt, qq, vv)[5])(t, q, qd)
             out[f"stage{m + 1}_dte"] = delta
             out[f"stage{m + 1}_dynamic_mesh_force"] = forces[:, m]
         out["dte"] = out["stage1_dte"]
@@ -224,9 +228,9 @@ class TorsionalTrain(AbstractGearModel):
 
 def two_inertia_pair(mesh: MeshInterface, inertia, base_radius, torque, speed, teeth: int, damping_ratio=0.05,
                      shaft_stiffness=(0.0, 0.0), shaft_damping=(0.0, 0.0), parametric=False) -> TorsionalTrain:
-    """Seed 003's coupled torsional pair: pinion and gear, each on a shaft of torsional stiffness k_θi (N m/rad)
-    and damping c_θi to ground; drive torque T₁ = ``torque`` (N m) on the pinion, load T₂ = T₁ r_b2/r_b1 on the gear.
-    With zero shaft stiffness it is the free pair (:class:`TorsionalPair`)."""
+    """The coupled torsional pair of the spur profile-error paper: pinion and gear, each on a shaft of torsional
+    stiffness k_θi (N m/rad) and damping c_θi to ground; drive torque T₁ = ``torque`` (N m) on the pinion, load T₂ = T₁
+    r_b2/r_b1 on the gear. With zero shaft stiffness it is the free pair (:class:`TorsionalPair`)."""
     r1, r2 = jnp.asarray(base_radius, dtype=float)
     torque = jnp.asarray(torque, dtype=float)
     stage = MeshStage(mesh, base_radius, (0, 1), teeth, damping_ratio)
@@ -236,13 +240,15 @@ def two_inertia_pair(mesh: MeshInterface, inertia, base_radius, torque, speed, t
 
 def two_stage_train(meshes: tuple[MeshInterface, MeshInterface], inertia, base_radius, teeth: tuple[int, int], torque,
                     speed, shaft_stiffness, shaft_damping=0.0, damping_ratio=0.05, parametric=False) -> TorsionalTrain:
-    """Two spur stages joined by an intermediate shaft (seeds 002/003): inertias (pinion 1, gear 1, pinion 2, gear 2)
-    kg m², base radii ((r₁, r₂), (r₃, r₄)) m, driver teeth (z₁, z₃), drive torque on pinion 1 (N m), its speed (rad/s),
-    intermediate-shaft stiffness (N m/rad) and damping. The output load balances the drive: T₄ = T₁ (r₂/r₁)(r₄/r₃)."""
+    """Two spur stages joined by an intermediate shaft (profile-error papers): inertias (pinion 1, gear 1, pinion 2,
+    gear 2) kg m², base radii ((r₁, r₂), (r₃, r₄)) m, driver teeth (z₁, z₃), drive torque on pinion 1 (N m), its speed
+    (rad/s), intermediate-shaft stiffness (N m/rad) and damping. The output load balances the drive: T₄ = T₁
+    (r₂/r₁)(r₄/r₃)."""
     rb = jnp.asarray(base_radius, dtype=float)
     torque = jnp.asarray(torque, dtype=float)
     zeta = jnp.broadcast_to(jnp.asarray(damping_ratio, dtype=float), (2,))
-    stages = (MeshStage(meshes[0], rb[0], (0, 1), teeth[0], zeta[0]), MeshStage(meshes[1], rb[1], (2, 3), teeth[1], zeta[1]))
+    stages = (MeshStage(meshes[0], rb[0], (0, 1), teeth[0], zeta[0]),
+              MeshStage(meshes[1], rb[1], (2, 3), teeth[1], zeta[1]))
     load = -torque * (rb[0, 1] / rb[0, 0]) * (rb[1, 1] / rb[1, 0])
     torques = jnp.stack([torque, 0.0 * torque, 0.0 * torque, load])
     return TorsionalTrain(inertia, ((1, 2),), shaft_stiffness, shaft_damping, stages, torques, speed, parametric)

@@ -4,31 +4,26 @@ Every fault is a value (an equinox Module) with continuous severities as leaves;
 bit for bit; faults compose (``MeshStiffness(pair, faults=(crack, pit))``).
 """
 
-from ._base import (
-    AbstractFault as AbstractFault,
-    AbstractProfileDeviation as AbstractProfileDeviation,
-    AbstractToothFault as AbstractToothFault,
-)
+from .. import _config as _config  # float64 on before any JAX computation
+from ._base import AbstractFault as AbstractFault
+from ._base import AbstractProfileDeviation as AbstractProfileDeviation
+from ._base import AbstractToothFault as AbstractToothFault
 from ._crack import RootCrack as RootCrack
-from ._gear_errors import (
-    FourierGearError as FourierGearError,
-    eccentricity as eccentricity,
-    mesh_harmonic as mesh_harmonic,
-    spacing_errors as spacing_errors,
-)
-from ._geometry import MEMBERS as MEMBERS, ToothGeometry as ToothGeometry, member_index as member_index
-from ._pitting import (
-    AbstractPit as AbstractPit,
-    EllipsoidPit as EllipsoidPit,
-    IrregularPit as IrregularPit,
-    RectangularPit as RectangularPit,
-    pit_from_seed001 as pit_from_seed001,
-)
-from ._profile import (
-    ProfileError as ProfileError,
-    ThermalProfileError as ThermalProfileError,
-    TipRelief as TipRelief,
-    blok_flash_temperature as blok_flash_temperature,
-    machine_error_amplitude as machine_error_amplitude,
-    tool_error_amplitude as tool_error_amplitude,
-)
+from ._gear_errors import FourierGearError as FourierGearError
+from ._gear_errors import eccentricity as eccentricity
+from ._gear_errors import mesh_harmonic as mesh_harmonic
+from ._gear_errors import spacing_errors as spacing_errors
+from ._geometry import MEMBERS as MEMBERS
+from ._geometry import ToothGeometry as ToothGeometry
+from ._geometry import member_index as member_index
+from ._pitting import AbstractPit as AbstractPit
+from ._pitting import EllipsoidPit as EllipsoidPit
+from ._pitting import IrregularPit as IrregularPit
+from ._pitting import RectangularPit as RectangularPit
+from ._pitting import ellipsoid_pit_mm as ellipsoid_pit_mm
+from ._profile import ProfileError as ProfileError
+from ._profile import ThermalProfileError as ThermalProfileError
+from ._profile import TipRelief as TipRelief
+from ._profile import blok_flash_temperature as blok_flash_temperature
+from ._profile import machine_error_amplitude as machine_error_amplitude
+from ._profile import tool_error_amplitude as tool_error_amplitude

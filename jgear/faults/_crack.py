@@ -1,10 +1,18 @@
-"""Tooth root crack (seed 000; Tian 2004, Chen & Shao 2011 "limit line" model), across the face and past the
-tooth centre line.
+"""Tooth root crack. Two models (static ``model``): ``"section"`` (default, below) and ``"root"`` (cracked root):
+the crack does not thin the beam; the cracked root is an edge-cracked strip of width W = γ·2h_c with a crack of
+depth a = q sin α_c (s = a/W), whose energy-release integral (Tada's F_M, F_N for bending and tension) gives the
+extra compliance ΔC = β (2π a²/(E B)) ∫₀¹ t (σ_M F_M(st) + σ_N F_N(st))² dt, σ_M = 6 cos α₁ (u_f + λ q cos α_c)/W²,
+σ_N = −sin α₁/W (u_f: the load line's crossing height, Sainsot's). Calibrated on the project's FE (ratio
+cracked/healthy; 23/84 both members, 45-tooth pinion): β = 3.5, γ = 1.5, λ = 0.5, κ = 0 (no thinned zone).
+Domain: 45° cracks, q₀ ≤ 2 mm at m = 2 mm (≤ 3 mm at m = 3), z 23–84, s < 1 (checked: q < max_depth).
+
+Tooth root crack (the cylindrical-gear fault study, after Tian 2004 and Chen & Shao 2011: the "limit line" model),
+across the face and past the tooth centre line.
 
 A straight crack of depth q₀ starts at the root of the loaded flank at angle α_c to the tooth centre line; its tip
 lies at the signed distance h_q = h_c − q₀ sin α_c from the centre line. The material beyond the limit line (the
 parallel to the centre line through the crack tip) carries no stress, so the effective section at half thickness h
-is t = h + min(h, h_q) (seed 000's I_x = (h_x + h_q)³ w / 12 where h_x > h_q, intact 2h_x elsewhere; the seed prints
+is t = h + min(h, h_q) (the study's I_x = (h_x + h_q)³ w / 12 where h_x > h_q, intact 2h_x elsewhere; the study prints
 the intact branch as "(h_x + h_x)", i.e. 2h_x). Then A = t w, I = t³ w / 12 in the bending, shear and axial energies;
 Hertz and foundation terms are unchanged (the crack is inside the tooth).
 
@@ -16,7 +24,8 @@ cut off that sliver and leave a jump at q₀ = 0. With the widest section, q₀ 
 **Past the centre line** (q₀ sin α_c > h_c, h_q < 0). The parallel limit line would cross the far flank and sever
 the tooth, which is not what a deep root crack does. jgear uses a limit curve from the crack tip to the tooth tip
 that follows the flank, y = h_q h / h_c (at the tip distance |h_q| beyond the centre line where h = h_c, on the
-centre line at the tooth tip): t = h (1 + h_q / h_c), continuous with the first case at h_q = 0 and monotone in q₀; the tooth is severed only when
+centre line at the tooth tip): t = h (1 + h_q / h_c), continuous with the first case at h_q = 0 and monotone in q₀;
+the tooth is severed only when
 the crack reaches the far flank (q₀ sin α_c = 2 h_c, rejected as too deep).
 
 **Start position.** A crack may start higher on the flank (``start_height`` u_s above the root circle): only sections
@@ -44,32 +53,93 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ..errors import CaseError
-from ..stiffness._section import section_change
-from ..stiffness._tooth import root_segment_compliance
+from ..tooth._foundation import load_line_distance
+from ..tooth._section import section_change
+from ..tooth._tooth import root_segment_compliance
 from ._base import AbstractToothFault, concrete
 from ._geometry import ToothGeometry
 
 
-def _solve_limit(geom: ToothGeometry, hq, top, iterations: int = 48):
-    """α_q ∈ [α_tip, top] with h(α_q) = h_q (h increases monotonically there, top ≤ α_widest); clipped at both ends."""
-    lo0 = jnp.broadcast_to(geom.tip_alpha, jnp.shape(hq))
-    hi0 = jnp.broadcast_to(top, jnp.shape(hq))
-    hq_s = jax.lax.stop_gradient(hq)
+def _solve_profile(geom: ToothGeometry, value, target, slope, top, before, iterations: int = 48):
+    """α ∈ [α_tip, top] with value(α) = target, where ``before(value(α), target)`` holds on the tip side of the root
+    (value is monotone there); bisection, then one Newton step with ``slope`` = dvalue/dα that carries the implicit
+    derivative dα/dtarget = 1/slope into the gradient; clipped at both ends."""
+    lo0 = jnp.broadcast_to(geom.tip_alpha, jnp.shape(target))
+    hi0 = jnp.broadcast_to(top, jnp.shape(target))
+    target_s = jax.lax.stop_gradient(target)
 
     def bisect(_, bounds):
         lo, hi = bounds
         mid = 0.5 * (lo + hi)
-        below = geom.half_thickness(mid) < hq_s
-        return jnp.where(below, mid, lo), jnp.where(below, hi, mid)
+        tip_side = before(value(mid), target_s)
+        return jnp.where(tip_side, mid, lo), jnp.where(tip_side, hi, mid)
 
     lo, hi = jax.lax.fori_loop(0, iterations, bisect, (lo0, hi0))
     a = 0.5 * (lo + hi)
-    # one Newton step carries the implicit derivative dα_q/dh_q = 1/h'(α_q) into the gradient
-    dh = -geom.base_radius * (geom.alpha2 - a) * jnp.sin(a)
-    safe = jnp.where(jnp.abs(dh) > 0, dh, 1.0)
-    a = a - (geom.half_thickness(a) - hq) / safe
+    d = slope(a)
+    safe = jnp.where(jnp.abs(d) > 0, d, 1.0)
+    a = a - (value(a) - target) / safe
     return jnp.clip(a, lo0, hi0)
 
+
+def _solve_limit(geom: ToothGeometry, hq, top, iterations: int = 48):
+    """α_q ∈ [α_tip, top] with h(α_q) = h_q (h increases monotonically there, top ≤ α_widest)."""
+    slope = lambda a: -geom.base_radius * (geom.alpha2 - a) * jnp.sin(a)  # dh/dα
+    return _solve_profile(geom, geom.half_thickness, hq, slope, top, jnp.less, iterations)
+
+
+
+def _tada(s):
+    """Tada's edge-crack geometry factors (pure bending F_M, tension F_N) of a strip, crack depth ratio s = a/W."""
+    x = 0.5 * math.pi * s
+    g = jnp.sqrt(jnp.tan(x) / x) / jnp.cos(x)
+    fm = g * (0.923 + 0.199 * (1.0 - jnp.sin(x)) ** 4)
+    fn = g * (0.752 + 2.02 * s + 0.37 * (1.0 - jnp.sin(x)) ** 3)
+    return fm, fn
+
+
+def edge_crack_integrals(s, n: int = 24):
+    """∫₀¹ t F_i(st) F_j(st) dt for (M,M), (M,N), (N,N) (Gauss-Legendre; s in [0, 1))."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    t = jnp.asarray(0.5 * (x + 1.0))
+    w = jnp.asarray(0.5 * w)
+    s = jnp.asarray(s)
+    safe = jnp.where(s > 0.0, s, 0.5)[..., None]
+    fm, fn = _tada(safe * t)
+    return (w * t * fm * fm).sum(-1), (w * t * fm * fn).sum(-1), (w * t * fn * fn).sum(-1)
+
+
+def partial_root_segment(alpha1, alpha2, base_radius, root_radius, top):
+    """root_segment_compliance over the part of the root segment below the distance ``top`` from the gear centre."""
+    inside = root_radius < base_radius
+    ratio = jnp.where(inside, root_radius / base_radius, 1.0)
+    sin3 = jnp.sin(alpha2) / ratio
+    alpha3 = jnp.arcsin(jnp.clip(sin3, -1.0, 1.0))
+    c1 = jnp.cos(alpha1)
+    xa = ratio * jnp.cos(alpha3)
+    xb = jnp.clip(top / base_radius, xa, jnp.cos(alpha2))
+    length = xb - xa
+    bend = ((1.0 - c1 * xa) ** 3 - (1.0 - c1 * xb) ** 3) / (2.0 * c1 * jnp.sin(alpha2) ** 3)
+    shear = 1.2 * c1**2 * length / jnp.sin(alpha2)
+    axial = jnp.sin(alpha1) ** 2 * length / (2.0 * jnp.sin(alpha2))
+    zero = jnp.zeros_like(bend)
+    return tuple(jnp.where(inside, v, zero) for v in (bend, shear, axial))
+
+
+CRACK_MODELS = ("root", "section")
+DEFAULT_CRACK_MODEL = "section"  # "root" once the tests that pin the section components follow (see docs/faults.md)
+CRACK_ZONE_FACTOR = 0.0  # κ
+CRACK_ROOT_FACTOR = 3.5  # β
+CRACK_ARM_FACTOR = 0.5  # λ
+CRACK_STRIP_FACTOR = 1.5  # γ
+
+def _solve_height(geom: ToothGeometry, u, top, iterations: int = 48):
+    """α ∈ [α_tip, top] with height(α) = u (the height decreases monotonically in α there)."""
+    slope = lambda a: -geom.base_radius * (geom.alpha2 - a) * jnp.cos(a)  # du/dα
+    return _solve_profile(geom, geom.height, u, slope, top, jnp.greater, iterations)
+
+
+MAX_CRACK_ANGLE_DEG = 75.0  # the largest crack angle the section model is used for (see RootCrack.check)
 
 class RootCrack(AbstractToothFault):
     """A root crack on one tooth.
@@ -92,10 +162,16 @@ class RootCrack(AbstractToothFault):
     crack_width: Float[Array, ""] | None
     front_exponent: Float[Array, ""]
     start_height: Float[Array, ""]
+    model: str = eqx.field(static=True)
 
     def __init__(
-        self, member, tooth, depth, angle=math.radians(45.0), crack_width=None, front_exponent=0.0, start_height=0.0
+        self, member, tooth, depth, angle=math.radians(45.0), crack_width=None, front_exponent=0.0, start_height=0.0,
+        model=None,
     ):
+        model = DEFAULT_CRACK_MODEL if model is None else model
+        if model not in CRACK_MODELS:
+            raise CaseError(f"fault.model: must be one of {CRACK_MODELS}, got {model!r}")
+        self.model = model
         self.member = member
         self.tooth = None if tooth is None else int(tooth)
         self.depth = jnp.asarray(depth, dtype=float)
@@ -136,12 +212,17 @@ class RootCrack(AbstractToothFault):
         super().check(geom)
         if concrete(self.angle):
             a = float(np.degrees(np.asarray(self.angle)))
-            if not 0.0 < a <= 90.0:
-                raise CaseError(f"fault.angle_deg: the crack angle must lie in (0, 90] degrees, got {a:g}")
+            # The straight-crack section model describes a crack that runs from the loaded fillet into the tooth
+            # and toward the root, as measured crack paths do (about 20-70 deg from the centre line). Near 90 deg
+            # the crack would run along the root circle, across the foundation, which the section model cannot see.
+            if not 0.0 < a <= MAX_CRACK_ANGLE_DEG:
+                raise CaseError(f"fault.angle_deg: the crack angle must lie in (0, {MAX_CRACK_ANGLE_DEG:g}] degrees "
+                                f"from the tooth centre line (the straight-crack model's range), got {a:g}")
         if concrete(self.start_height, geom):
             tip = float(geom.active_heights[1])
             if float(self.start_height) >= tip:
-                raise CaseError(f"fault.start_height: must lie in [0, {tip:.4g}) m (below the tip), got {float(self.start_height):g}")
+                raise CaseError(f"fault.start_height: must lie in [0, {tip:.4g}) m (below the tip), "
+                                f"got {float(self.start_height):g}")
         if concrete(self.depth, self.angle, self.start_height, geom):
             q, qmax = float(np.max(np.asarray(self.depth))), float(self.max_depth(geom))
             if q >= qmax:
@@ -163,6 +244,40 @@ class RootCrack(AbstractToothFault):
         return self.depth * shape
 
     def compliance_change(self, geom, alpha1, z_lo, z_hi, n_nodes):
+        if self.model == "section":
+            return self.section_change(geom, alpha1, z_lo, z_hi, n_nodes)
+        root = self.root_change(geom, alpha1, z_lo, z_hi)
+        if CRACK_ZONE_FACTOR == 0.0:  # the calibrated model: no thinned zone, the section part is exactly zero
+            zero = jnp.zeros_like(root)
+            return root, zero, zero, zero
+        bend, shear, axial, lost = self.section_change(geom, alpha1, z_lo, z_hi, n_nodes, zone=True)
+        return bend + root, shear, axial, lost
+
+    def zone_height(self, q):
+        """Height (m, above the root circle) of the top of the stress-free zone of the "root" model, κ q sin α_c."""
+        return CRACK_ZONE_FACTOR * q * jnp.sin(self.angle)
+
+    def root_change(self, geom, alpha1, z_lo, z_hi):
+        """Cracked-root compliance (m/N) of the "root" model: the rotation and opening of an edge-cracked strip."""
+        width = z_hi - z_lo
+        q = self.slice_depth(geom, 0.5 * (z_lo + z_hi))
+        w_strip = CRACK_STRIP_FACTOR * 2.0 * self.reference_thickness(geom)
+        s = q * jnp.sin(self.angle) / w_strip
+        a1 = jnp.asarray(alpha1)
+        uf = load_line_distance(a1, geom.alpha2, geom.base_radius, geom.root_radius)
+        # lever of the cracked root section to the load line: the section lies λ q cos α_c below the root circle
+        arm = uf + CRACK_ARM_FACTOR * q * jnp.cos(self.angle)
+        sig_m = 6.0 * jnp.cos(a1) * arm / w_strip**2
+        sig_n = -jnp.sin(a1) / w_strip
+        mm, mn, nn = edge_crack_integrals(s)
+        # ΔC = (2/(E B)) π a² ∫₀¹ t (σ_M F_M + σ_N F_N)² dt (per unit width stresses σ·B), a = s W
+        a = s * w_strip
+        c = 2.0 * math.pi * a**2 / (geom.young * width)
+        out = CRACK_ROOT_FACTOR * c * (sig_m**2 * mm + 2.0 * sig_m * sig_n * mn + sig_n**2 * nn)
+        return jnp.where(q > 0.0, out, 0.0)
+
+    def section_change(self, geom, alpha1, z_lo, z_hi, n_nodes, zone=False):
+        """The section part (Tian's stress-free zone above the limit line; ``zone``: cut at :meth:`zone_height`)."""
         width = z_hi - z_lo  # (S,)
         q = self.slice_depth(geom, 0.5 * (z_lo + z_hi))
         hc = self.reference_thickness(geom)
@@ -177,9 +292,17 @@ class RootCrack(AbstractToothFault):
             return t * width[:, None], t**3 * width[:, None] / 12.0
 
         start = self.start_alpha(geom)
-        alpha_q = jnp.where(beyond, geom.tip_alpha, _solve_limit(geom, jnp.maximum(hq, 0.0), self.reference_alpha(geom)))
+        limit = _solve_limit(geom, jnp.maximum(hq, 0.0), self.reference_alpha(geom))
+        alpha_q = jnp.where(beyond, geom.tip_alpha, limit)
         alpha_q = jnp.where(q > 0.0, alpha_q, start)  # zero depth: an empty interval
         lo = jnp.maximum(-alpha1, alpha_q)
+        if zone:
+            uz = self.zone_height(q)
+            u_lo = geom.height(start) + 1e-7  # the involute's root end (+0.1 µm: α_at_height is singular at r_b)
+            u_hi = geom.height(geom.tip_alpha)
+            usafe = jnp.clip(uz, u_lo, u_hi)
+            alpha_z = jnp.where(uz <= u_lo, start, _solve_height(geom, usafe, start))
+            lo = jnp.maximum(lo, alpha_z)
         hi = jnp.maximum(lo, start)
         bend, shear, axial = section_change(
             lo, hi, alpha1, geom.alpha2, geom.base_radius, geom.young, geom.poisson, width[:, None], section, n_nodes
@@ -188,7 +311,11 @@ class RootCrack(AbstractToothFault):
         # root_segment_compliance gives E·L-normalised energies (shear without its 1 + ν factor)
         h1 = geom.base_radius * jnp.sin(geom.alpha2)
         ratio = jnp.where(self.at_root(geom), 2.0 * h1 / thickness(h1, hq, beyond), 1.0)
-        seg = root_segment_compliance(alpha1, geom.alpha2, geom.base_radius, geom.root_radius)
+        if zone:
+            seg = partial_root_segment(alpha1, geom.alpha2, geom.base_radius, geom.root_radius,
+                                       geom.root_radius + self.zone_height(q))
+        else:
+            seg = root_segment_compliance(alpha1, geom.alpha2, geom.base_radius, geom.root_radius)
         ew = geom.young * width
         bend = bend + seg[0] * (ratio**3 - 1.0) / ew
         shear = shear + (1.0 + geom.poisson) * seg[1] * (ratio - 1.0) / ew

@@ -1,4 +1,4 @@
-"""Gear errors as Fourier series of the gear angle (seed 004: Lees, Friswell & Litak 2011).
+"""Gear errors as Fourier series of the gear angle (Lees, Friswell & Litak 2011).
 
 Lees et al. write the errors of gear i as e_i(φ_i) = Σ_n α_in cos(n φ_i + β_in), in radians of tooth phase
 (N φ − e(φ) counts the teeth through the mesh), so the constraint is N₂φ₂ + N₃φ₃ = e₂(φ₂) + e₃(φ₃). A tooth-phase

@@ -3,8 +3,8 @@
 The tooth centre line runs from the gear centre; the involute flank point with parameter α (α = −α₁ at the contact
 point, α₂ on the base circle) has half thickness h(α) = r_b [sin α + (α₂ − α) cos α] and lies at the distance
 x(α) = r_b [cos α − (α₂ − α) sin α] from the gear centre. Fault positions on the profile are *heights*
-u = x − r_f above the root circle along the centre line (seed 000's "distance from the tooth root"); positions across
-the face are z ∈ [0, b] from the front face.
+u = x − r_f above the root circle along the centre line (the "distance from the tooth root" of the cylindrical-gear
+fault study); positions across the face are z ∈ [0, b] from the front face.
 """
 
 from __future__ import annotations
@@ -14,19 +14,10 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from .._members import MEMBERS as MEMBERS
+from .._members import member_index as member_index
 from ..geometry import GearPair
-from ..stiffness._tooth import involute_lower_limit
-
-MEMBERS = ("pinion", "gear")
-
-
-def member_index(member: str, where: str = "fault.member") -> int:
-    """0 for the pinion, 1 for the gear; anything else is an error naming the key."""
-    from ..errors import CaseError
-
-    if member not in MEMBERS:
-        raise CaseError(f"{where}: must be 'pinion' or 'gear', got {member!r}")
-    return MEMBERS.index(member)
+from ..tooth._tooth import involute_lower_limit
 
 
 class ToothGeometry(eqx.Module):

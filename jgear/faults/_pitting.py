@@ -1,24 +1,29 @@
-"""Pitting and spalling on the flank: rectangular (seed 000), ellipsoidal and irregular (seed 001 §2) pits.
+"""Pitting and spalling on the flank: rectangular, ellipsoidal and irregular pits.
+
+Sources (docs/references.md): the rectangular pit of *Cylindrical Gears with Faults*; the special, general
+and irregular pits and the equivalent-area method of *Mesh Stiffness and Dynamics of Pitted Helical Gears* (the
+pitted-helical-gear paper).
 
 Coordinates: height u above the root circle along the tooth centre line (m) and face position z ∈ [0, b] (m).
 In jgear every pit has a ``length`` along the profile (height direction) and a ``width`` across the face (along the
-contact line of a spur gear). Seed 000 uses the same words that way (a_s, w_s). Seed 001 calls the extent along
-the contact line the "length": its l_s is jgear's ``width``.
+contact line of a spur gear). The cylindrical-gear fault study uses the same words that way (a_s, w_s). The
+pitted-helical-gear paper calls the extent along the contact line the "length": its l_s is jgear's ``width``.
 
 Every model gives, for a transverse slice [z_lo, z_hi] and a height u, the pit's cut through that slice: the area
-it removes from the section and the width it covers. The **equivalent-area method** (seed 001) replaces the cut by a
+it removes from the section and the width it covers. The **equivalent-area method** replaces the cut by a
 rectangle of the covered width w_c and the depth h_e = area / w_c, and the section loses that rectangle at the
-flank. With seed 000's formulas (exact for a rectangle: centroid shift by the parallel-axis theorem)
+flank. With the rectangular pit's formulas (exact for a rectangle: centroid shift by the parallel-axis theorem)
 
     ΔA = w_c h_e,   ΔI = w_c h_e³ / 12 + A ΔA (h − h_e / 2)² / (A − ΔA),
 
-which reduce to seed 001's A = (2h − h_e) Δw, I = Δw (2h − h_e)³ / 12 when the pit covers the whole slice.
-The contact (Hertz) width of the slice is reduced by the width the pit covers at the contact height (seed 000's
-W − ΔW). The foundation is unchanged (the gear body is intact).
+which reduce to the pitted-helical-gear paper's A = (2h − h_e) Δw, I = Δw (2h − h_e)³ / 12 when the pit covers the
+whole slice.
+The contact (Hertz) width of the slice is reduced by the width the pit covers at the contact height (the
+rectangular pit's W − ΔW). The foundation is unchanged (the gear body is intact).
 
-Seed 001's special ellipsoid sets the radii a = b = ½√(h² + w²), c = ½√(l² + h²) and the depth
-√(r² − d²) − (r − h); that cap does not have the stated footprint (its half-width is √(2rh − h²) ≠ w/2). jgear uses
-the half-ellipsoid with the stated footprint and depth: d = h √(1 − ρ), ρ the normalised footprint radius.
+The pitted-helical-gear paper's special ellipsoid sets the radii a = b = ½√(h² + w²), c = ½√(l² + h²) and the
+depth √(r² − d²) − (r − h); that cap does not have the stated footprint (its half-width is √(2rh − h²) ≠ w/2).
+jgear uses the half-ellipsoid with the stated footprint and depth: d = h √(1 − ρ), ρ the normalised footprint radius.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..errors import CaseError
-from ..stiffness._section import section_change
+from ..tooth._section import section_change
 from ._base import AbstractToothFault, concrete
 from ._geometry import ToothGeometry
 
@@ -100,25 +105,28 @@ class AbstractPit(AbstractToothFault):
         tol = 1e-9
         if z_min < -tol * b or z_max > b * (1 + tol):
             raise CaseError(
-                f"fault.width: the pit spans z = [{z_min:.4g}, {z_max:.4g}] m across the face; it must lie in [0, {b:g}] m"
+                f"fault.width: the pit spans z = [{z_min:.4g}, {z_max:.4g}] m across the face; "
+                f"it must lie in [0, {b:g}] m"
             )
         if u_min < sap - tol * tip or u_max > tip * (1 + tol):
             raise CaseError(
-                f"fault.position: the pit spans heights [{u_min:.4g}, {u_max:.4g}] m above the root; it must lie on the "
-                f"active profile of the {self.member}, [{sap:.4g}, {tip:.4g}] m"
+                f"fault.position: the pit spans heights [{u_min:.4g}, {u_max:.4g}] m above the root; "
+                f"it must lie on the active profile of the {self.member}, [{sap:.4g}, {tip:.4g}] m"
             )
         depth = float(np.max(np.asarray(self.max_depth())))
         h_min = float(geom.half_thickness(geom.alpha_at_height(u_max)))
         if depth >= h_min:
             raise CaseError(
-                f"fault.depth: the pit depth {depth:.4g} m must be below the half tooth thickness {h_min:.4g} m at its top"
+                f"fault.depth: the pit depth {depth:.4g} m must be below the half tooth thickness {h_min:.4g} m "
+                "at its top"
             )
 
 
 
 class RectangularPit(AbstractPit):
-    """Seed 000's rectangular pit: ``length`` a_s along the profile centred at height ``position`` μ, ``width`` w_s
-    across the face centred at ``face_position`` (default mid-face), constant ``depth`` h_s (m)."""
+    """Rectangular pit of the cylindrical-gear fault study: ``length`` a_s along the profile centred at height
+    ``position`` μ, ``width`` w_s across the face centred at ``face_position`` (default mid-face), constant ``depth``
+    h_s (m)."""
 
     member: str = eqx.field(static=True)
     tooth: int | None = eqx.field(static=True)
@@ -154,9 +162,10 @@ class RectangularPit(AbstractPit):
 
 
 class EllipsoidPit(AbstractPit):
-    """Half-ellipsoid pit (seed 001 §2.1–2.2): footprint ``length`` along the profile × ``width`` across the face,
-    centred at (``position``, ``face_position``), its ``width`` axis turned by ``angle`` from the contact line
-    (0: the special ellipsoid, ≠ 0: the general ellipsoid); ``depth`` at the centre."""
+    """Half-ellipsoid pit (the pitted-helical-gear paper's special and general ellipsoids): footprint ``length``
+    along the profile × ``width`` across the face, centred at (``position``, ``face_position``), its ``width`` axis
+    turned by ``angle`` from the contact line (0: the special ellipsoid, ≠ 0: the general ellipsoid); ``depth`` at
+    the centre."""
 
     member: str = eqx.field(static=True)
     tooth: int | None = eqx.field(static=True)
@@ -195,7 +204,8 @@ class EllipsoidPit(AbstractPit):
         c, s = jnp.cos(self.angle), jnp.sin(self.angle)
         az, au = 0.5 * self.width, 0.5 * self.length
         du = u - self.position
-        # seed 001's ellipse: ρ = (dz cos α − du sin α)²/a_z² + (dz sin α + du cos α)²/a_u², i.e. with dz = z − z₀
+        # the pitted-helical-gear paper's ellipse: ρ = (dz cos α − du sin α)²/a_z² + (dz sin α + du cos α)²/a_u²,
+        # i.e. with dz = z − z₀
         # ρ(z) = A dz² + B dz + C (footprint: ρ < 1)
         A = (c / az) ** 2 + (s / au) ** 2
         B = 2.0 * du * c * s * (1.0 / au**2 - 1.0 / az**2)
@@ -220,9 +230,10 @@ class EllipsoidPit(AbstractPit):
 
 
 class IrregularPit(AbstractPit):
-    """Seed 001 §2.3: a pit bounded across the face by two fitted polynomials z = a(u), z = b(u) (coefficients,
-    highest power first, as ``numpy.polyfit`` returns them, u and z in m) between the heights ``u_start`` and
-    ``u_end``, with depth given by a polynomial in u (``depth`` coefficients; one value for a constant depth)."""
+    """Irregular pit of the pitted-helical-gear paper: bounded across the face by two fitted polynomials z = a(u),
+    z = b(u) (coefficients, highest power first, as ``numpy.polyfit`` returns them, u and z in m) between the
+    heights ``u_start`` and ``u_end``, with depth given by a polynomial in u (``depth`` coefficients; one value for a
+    constant depth)."""
 
     member: str = eqx.field(static=True)
     tooth: int | None = eqx.field(static=True)
@@ -263,9 +274,10 @@ class IrregularPit(AbstractPit):
         return covered * jnp.maximum(jnp.polyval(self.depth, u), 0.0), covered
 
 
-def pit_from_seed001(member, tooth, centre_mm, width_mm, length_mm, depth_mm, angle_deg=0.0) -> EllipsoidPit:
-    """Seed 001's Table 3 notation: centre (profile, face) in mm, "maximum pitting width" along the profile and
-    "maximum pitting length" along the contact line (jgear's width), in mm, orientation in degrees."""
+def ellipsoid_pit_mm(member, tooth, centre_mm, width_mm, length_mm, depth_mm, angle_deg=0.0) -> EllipsoidPit:
+    """An :class:`EllipsoidPit` in the pitted-helical-gear paper's Table 3 notation: centre (profile, face) in mm,
+    "maximum pitting width" along the profile and "maximum pitting length" along the contact line (jgear's width),
+    in mm, orientation in degrees."""
     u, z = centre_mm
     return EllipsoidPit(
         member, tooth, u * 1e-3, z * 1e-3, width_mm * 1e-3, length_mm * 1e-3, depth_mm * 1e-3, math.radians(angle_deg)

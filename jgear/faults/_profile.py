@@ -1,4 +1,5 @@
-"""Tooth profile errors (seeds 002/003) and profile modifications (tip relief) as flank deviations.
+"""Tooth profile errors (after the two profile-error papers, docs/references.md) and profile modifications (tip relief)
+as flank deviations.
 
 A deviation is measured along the flank normal (the line of action), positive where material is missing, as a
 function of the position ξ ∈ [0, 1] along the active profile (0 at its start, 1 at the tip). Its effect on the mesh
@@ -6,9 +7,10 @@ comes from the loaded contact (:mod:`jgear.stiffness._contact`): a pair carries 
 closed its gap, so errors lower the effective stiffness F / (loaded TE − unloaded TE) and add the static
 transmission error.
 
-The seeds write the effect as an extra stiffness k = k_t + k_ω with k_ω = k₁k₂/(k₁ + k₂), k_i = F/(b δ_i): adding a
-positive k_ω in parallel *stiffens* the mesh, the opposite of what the same seeds report (errors soften it). What is
-physical is a series gap that delays or removes a pair's share of the load; jgear implements that.
+The profile-error papers write the effect as an extra stiffness k = k_t + k_ω with k_ω = k₁k₂/(k₁ + k₂),
+k_i = F/(b δ_i): adding a positive k_ω in parallel *stiffens* the mesh, the opposite of what the same papers report
+(errors soften it). What is physical is a series gap that delays or removes a pair's share of the load; jgear
+implements that.
 
 Sources of the amplitudes (helpers below): tool error Δf_T as the root-sum-square of its components; machine-tool
 error Δf_M = √(Δf_s² + Δf_r²), Δf_s = ΔS₂ cos α, Δf_r = r tan α φ_g; thermal error from the bulk and flash
@@ -31,8 +33,8 @@ PROFILE_SHAPES = ("tip", "root", "convex", "concave")
 
 def tool_error_amplitude(*components: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
     """Δf_T = √(Σ Δf_i²) of the tool-error components (m): pressure-angle error Δf_α, non-radial deviation Δf_γ,
-    radial and axial runout Δf_r, Δf_a, axis tilts Δf_θr, Δf_αθ (seeds 002/003; seed 002 lists Δf_α twice, the second
-    is the axial runout; seed 003 adds Δf_θr). Pass any number of components."""
+    radial and axial runout Δf_r, Δf_a, axis tilts Δf_θr, Δf_αθ (profile-error papers; the cylindrical-gear one lists
+    Δf_α twice, the second is the axial runout; the spur-gear one adds Δf_θr). Pass any number of components."""
     return jnp.sqrt(sum(jnp.asarray(c, dtype=float) ** 2 for c in components))
 
 
@@ -41,7 +43,7 @@ def machine_error_amplitude(
     pressure_angle: Float[ArrayLike, ""],
 ) -> Float[Array, ""]:
     """Δf_M = √((ΔS₂ cos α)² + (r tan α φ_g)²), m: radial support displacement ΔS₂ (m), worktable torsional
-    vibration φ_g (rad) at radius r (m), pressure angle α (rad) (seeds 002/003)."""
+    vibration φ_g (rad) at radius r (m), pressure angle α (rad) (profile-error papers)."""
     fs = jnp.asarray(support_shift) * jnp.cos(pressure_angle)
     fr = jnp.asarray(radius) * jnp.tan(pressure_angle) * jnp.asarray(table_twist)
     return jnp.sqrt(fs**2 + fr**2)
@@ -69,7 +71,8 @@ class ProfileError(AbstractProfileDeviation):
     def check(self, geom):
         super().check(geom)
         if self.amplitude.ndim == 1 and self.amplitude.shape[0] != geom.teeth:
-            raise CaseError(f"fault.amplitude: one value per tooth needs {geom.teeth} values, got {self.amplitude.shape[0]}")
+            raise CaseError(f"fault.amplitude: one value per tooth needs {geom.teeth} values, "
+                            f"got {self.amplitude.shape[0]}")
 
     def deviation(self, geom, xi, tooth_index):
         x = jnp.clip(xi, 0.0, 1.0)
@@ -116,7 +119,7 @@ def blok_flash_temperature(
 
     μ friction coefficient, w load per unit face width (N/m), v₁, v₂ rolling (surface) velocities (m/s), b_H the
     Hertz semi-width (m), B = √(λ ρ c) the thermal contact coefficient of both members (W s^½ / (m² K); 1.35e4 for
-    steel). Seeds 002/003 print the formula without the square roots; it is then not a temperature (dimension
+    steel). The profile-error papers print the formula without the square roots; it is then not a temperature (dimension
     check), so jgear uses Blok's published form.
     """
     v1, v2 = jnp.abs(jnp.asarray(v1)), jnp.abs(jnp.asarray(v2))
@@ -125,7 +128,7 @@ def blok_flash_temperature(
 
 
 class ThermalProfileError(AbstractProfileDeviation):
-    """Thermal profile deviation of every tooth of a member (seeds 002/003):
+    """Thermal profile deviation of every tooth of a member (profile-error papers):
 
         Δf_f(ξ) = λ (Δt + Δf(ξ) − Δ₀) [r_b (inv α_k − inv α) + S/2]
 

@@ -8,7 +8,7 @@ axial span
 
     Δz(s) = min(b, s / tan β_b) − max(0, (s − g_α) / tan β_b)      (clipped at 0),
 
-and has the length L = Δz / cos β_b. This is three straight pieces in both regimes of seed 001 §1.2:
+and has the length L = Δz / cos β_b. This is three straight pieces in both regimes of the pitted-helical-gear paper:
 
 * ε_β ≤ ε_α (b tan β_b ≤ g_α): L rises as s / sin β_b up to b / cos β_b, stays there, falls to zero;
 * ε_β ≥ ε_α (b tan β_b ≥ g_α): L rises as s / sin β_b up to g_α / sin β_b, stays there, falls to zero.
@@ -16,9 +16,9 @@ and has the length L = Δz / cos β_b. This is three straight pieces in both reg
 A pair stays in contact for s ∈ [0, g_α + b tan β_b), i.e. ε_γ base pitches, and the mean total length over the
 cycle is ε_α b / cos β_b. For β = 0 the line is the whole face, L = b, while 0 ≤ s < g_α.
 
-Seed 001's printed piecewise forms are garbled: its rising piece is the constant W / sin β_b, and its other pieces
-add angles (N₁ t) to the dimensionless 2π ε and divide by sin β_b without a length (r_b) factor; jgear uses the
-form above, tested against the count of slices in contact.
+The pitted-helical-gear paper's printed piecewise forms are garbled: its rising piece is the constant W / sin β_b, and
+its other pieces add angles (N₁ t) to the dimensionless 2π ε and divide by sin β_b without a length (r_b) factor; jgear
+uses the form above, tested against the count of slices in contact.
 """
 
 from __future__ import annotations
@@ -53,7 +53,8 @@ def contact_line_length(pair: GearPair, theta_loc: Float[ArrayLike, "..."]) -> F
     return span / jnp.cos(bb)
 
 
-def total_contact_line_length(pair: GearPair, theta: Float[ArrayLike, "..."], max_pairs: int = 6) -> Float[Array, "..."]:
+def total_contact_line_length(pair: GearPair, theta: Float[ArrayLike, "..."],
+                              max_pairs: int = 6) -> Float[Array, "..."]:
     """Total contact-line length (m) of all tooth pairs in mesh at pinion angle θ (rad): Σ_n L(θ − 2πn/z₁).
 
     ``max_pairs`` (static) candidate pairs are summed; it must be at least ⌈ε_γ⌉.

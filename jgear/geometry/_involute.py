@@ -1,7 +1,7 @@
 """The involute function and its inverse."""
 
 import jax.numpy as jnp
-from jaxtyping import ArrayLike, Float, Array
+from jaxtyping import Array, ArrayLike, Float
 
 
 def involute(alpha: Float[ArrayLike, "..."]) -> Float[Array, "..."]:

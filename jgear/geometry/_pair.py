@@ -30,8 +30,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
+from .._members import MEMBERS
 from ..errors import GeometryError, SainsotRangeWarning
-from ._involute import involute, inverse_involute
+from ._involute import inverse_involute, involute
 
 _SAINSOT_RANGE = (1.4, 7.0)
 _warned: set[str] = set()
@@ -109,7 +110,7 @@ class GearPair(eqx.Module):
             if int(z) < 5:
                 raise GeometryError(f"pair.teeth: tooth numbers must be >= 5, got {int(z)}")
         self.teeth = (int(teeth[0]), int(teeth[1]))
-        f = lambda v: jnp.asarray(v, dtype=float)  # noqa: E731
+        f = lambda v: jnp.asarray(v, dtype=float)
         self.module = f(module)
         self.pressure_angle = f(pressure_angle)
         self.face_width = f(face_width)
@@ -325,7 +326,7 @@ def undercut_limit(pair: GearPair) -> Float[Array, "2"]:
 
 def validate(pair: GearPair) -> None:
     """Check a concrete pair; raise :class:`GeometryError` naming the case-file key and the bound."""
-    g = lambda v: np.asarray(v, dtype=float)  # noqa: E731
+    g = lambda v: np.asarray(v, dtype=float)
     scalars = {
         "module": pair.module,
         "face_width": pair.face_width,
@@ -366,9 +367,10 @@ def validate(pair: GearPair) -> None:
             f"pair.tip_radius_coeff: the rack tip radius must lie in [0, {rho_max:.4g}] (full round), got {rho:g}"
         )
     if float(g(pair.rack_tip_flat)) < -1e-12 * float(g(pair.module)):
-        raise GeometryError("pair.clearance_coeff: the generating rack tooth is pointed (h_fP* tan a_n > pi/4); reduce c* or h_a*")
+        raise GeometryError("pair.clearance_coeff: the generating rack tooth is pointed (h_fP* tan a_n > pi/4); "
+                            "reduce c* or h_a*")
 
-    names = ("pinion", "gear")
+    names = MEMBERS
     theo, practical = (g(v) for v in undercut_limit(pair))
     x = g(pair.profile_shift)
     for i in range(2):
@@ -391,17 +393,20 @@ def validate(pair: GearPair) -> None:
     s_half = g(pair.half_tooth_angle_base) - (np.tan(alpha_a) - alpha_a)
     for i in range(2):
         if s_half[i] <= 0:
-            raise GeometryError(f"pair.profile_shift: the {names[i]} tooth is pointed (tip thickness <= 0); reduce x or h_a*")
+            raise GeometryError(f"pair.profile_shift: the {names[i]} tooth is pointed (tip thickness <= 0); "
+                                "reduce x or h_a*")
     rf = g(pair.root_radius)
     rint = g(pair.bore_radius)
     for i in range(2):
         if not 0.0 < rint[i] < rf[i]:
             raise GeometryError(
-                f"pair.bore_radius: the {names[i]} bore radius must lie in (0, root radius {rf[i]:.6g} m), got {rint[i]:g}"
+                f"pair.bore_radius: the {names[i]} bore radius must lie in (0, root radius {rf[i]:.6g} m), "
+                f"got {rint[i]:g}"
             )
     eps = float(g(pair.transverse_contact_ratio))
     if not np.isfinite(eps) or eps < 1.0:
-        raise GeometryError(f"pair: transverse contact ratio must be >= 1, got {eps:.4f} (check teeth, module, addendum_coeff)")
+        raise GeometryError(f"pair: transverse contact ratio must be >= 1, got {eps:.4f} "
+                            "(check teeth, module, addendum_coeff)")
     h = g(pair.sainsot_ratio)
     lo, hi = _SAINSOT_RANGE
     if np.any((h < lo) | (h > hi)):

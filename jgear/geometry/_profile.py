@@ -1,8 +1,8 @@
 """The generated tooth profile: root fillet (trochoid envelope of the rack tip round) and involute.
 
 Transverse section, coordinates in a tooth-centred frame: X along the tooth centre line from the gear centre,
-Y the half thickness (one flank; the other is its mirror image). Seed 001 §1.1 writes the fillet as the curve
-x = r[cos φ + (A/r) sin φ − A/r], y = r[sin φ − (A/r) cos φ] traced by the rack; here it is built directly as the
+Y the half thickness (one flank; the other is its mirror image). The pitted-helical-gear paper writes the fillet as the
+curve x = r[cos φ + (A/r) sin φ − A/r], y = r[sin φ − (A/r) cos φ] traced by the rack; here it is built directly as the
 envelope of the rack's tip circle (radius ρ_fP) rolling with the pitch line on the pitch circle, which is the same
 curve with A fixed by the rack (h_fP, ρ_fP, profile shift). For helical gears the transverse rack round is taken
 as a circle of radius ρ_fP (exact for spur gears; the true transverse round is slightly elliptical).

@@ -1,5 +1,9 @@
-"""Input/output: the case file, result tables."""
+"""Input/output helpers below every layer: atomic, all-or-nothing writing of result files and tables."""
 
-from ._case import Case as Case, example_case_path as example_case_path, load_case as load_case, pair_from_table as pair_from_table
-from ._faults import KINDS as FAULT_KINDS, fault_from_table as fault_from_table, faults_from_case as faults_from_case
+from ._describe import describe_text as describe_text
+from ._outputs import Outputs as Outputs
+from ._outputs import atomic_write as atomic_write
+from ._outputs import temporary_beside as temporary_beside
+from ._progress import progress as progress
+from ._progress import stage as stage
 from ._tables import write_csv as write_csv

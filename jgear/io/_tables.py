@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ._outputs import temporary_beside
 
-def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[str, str] | None = None) -> None:
-    """Write equal-length ``columns`` as CSV with a header, via a temporary file renamed into place."""
+
+def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[str, str] | None = None,
+              comment: str | None = None) -> None:
+    """Write equal-length ``columns`` as CSV with a header, via a temporary file renamed into place.
+
+    ``comment``: text written above the header, each of its lines as a ``# `` line (jgear's CSV readers skip lines
+    that start with ``#``). The file gets the permissions of the file it replaces, else those the umask gives a new
+    file (not mkstemp's 0600)."""
     path = Path(path)
+    lines = [] if comment is None else str(comment).splitlines() or [""]
     formats = formats or {}
     arrays = {k: np.asarray(v) for k, v in columns.items()}
     n = {len(v) for v in arrays.values()}
@@ -23,9 +30,11 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[st
     fmt = [formats.get(k, "%.10g") for k in arrays]
     data = np.column_stack(list(arrays.values()))
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = temporary_beside(path)  # the mode of the file it replaces, or the umask's
     try:
-        with os.fdopen(fd, "w") as fh:
+        with open(tmp, "w") as fh:
+            for line in lines:
+                fh.write(f"# {line}".rstrip() + "\n")
             np.savetxt(fh, data, delimiter=",", header=",".join(arrays), comments="", fmt=fmt)
         os.replace(tmp, path)
     except BaseException:

@@ -14,8 +14,9 @@ at ~−40 dB: both enough to make a healthy FM4 meaningless).
 
 from __future__ import annotations
 
-import numpy as np
+import jax as _jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 
@@ -23,8 +24,8 @@ def decimation_filter(output_rate: float, factor: int = 2, derivative: int = 0, 
                       passband: float = 0.42, stopband: float = 0.5, beta: float = 10.0) -> np.ndarray:
     """FIR taps (odd length) at the input rate factor·output_rate: the band-limited ``derivative``-th derivative
     (d/dt)^n with a raised-cosine edge from ``passband`` to ``stopband`` × output_rate, by frequency sampling on a
-    fine grid and a Kaiser window (defaults: flat to 4e-8 in the passband, a sine's derivative to 5e-9). Units: the output of a derivative is in x's units
-    per second^n."""
+    fine grid and a Kaiser window (defaults: flat to 4e-8 in the passband, a sine's derivative to 5e-9). Units: the
+    output of a derivative is in x's units per second^n."""
     if taps % 2 == 0:
         raise ValueError(f"decimation_filter.taps: must be odd (linear phase, integer delay), got {taps}")
     rate = factor * output_rate
@@ -47,7 +48,7 @@ def decimate(x: Float[ArrayLike, "... n"], filt: np.ndarray, factor: int) -> Flo
 
     x = jnp.asarray(x, dtype=float)
     h = jnp.asarray(filt)
-    conv = lambda r: jnp.convolve(r, h, mode="valid")  # noqa: E731  y(i + half) = Σ_m h(m) x(i + half − m)
+    conv = lambda r: jnp.convolve(r, h, mode="valid")
     y = conv(x) if x.ndim == 1 else jax.vmap(conv)(x.reshape(-1, x.shape[-1])).reshape(x.shape[:-1] + (-1,))
     return y[..., ::factor]
 
@@ -60,3 +61,240 @@ def acquisition_filter(output_rate: float, factor: int = 2, derivative: int = 0)
     if derivative == 2:
         return decimation_filter(output_rate, factor, 2, taps=511, beta=0.0)
     return decimation_filter(output_rate, factor, derivative)
+
+
+# ---- the acquisition chain of a simulated record: one code path for simulate, the sweep and the demo -------------
+
+PASSBAND = 0.42  # the filters are flat to this fraction of the output rate (decimation_filter's default)
+STOPBAND = 0.5  # … and stop from this one
+
+
+FOLD_MARGIN = 10.0  # what folds into the flat band comes from at least this many times the highest mode
+
+
+def oversampling_factor(model, sample_rate: float, fold_margin: float | None = FOLD_MARGIN) -> int:
+    """The oversampling R of a simulated record at ``sample_rate`` for ``model`` (concrete; its highest natural
+    frequency f_max linearised at the mean mesh stiffness): the smallest integer R >= 2 with
+
+    1. R × fs >= 4 f_max: the internal Nyquist frequency at least twice the highest mode, and R a power of two (the
+       sweep's rule, ``fold_margin=None``: at R·fs = 25.6 kHz the 23/84 pair, highest mode 13 kHz, folded the 26th
+       mesh harmonic onto pinion order 25 at 2465 rpm, a healthy sideband level of 0.055 instead of 0.0007);
+    2. (R − 0.42) × fs >= ``fold_margin`` × f_max: what the internal sampling folds into the filter's flat band
+       (up to 0.42 fs) comes from at least ``fold_margin`` × f_max, where the displacement the filter differentiates
+       has fallen as 1/f³ (the stiffness jumps make it C¹) by 60 dB at the default 10 — the filter then multiplies
+       it by (f_folded / f)² on top. With the sweep's rule alone the 23/84 pair at 51.2 kHz (R = 2) shows mesh
+       harmonic 141 folded onto 21.3 kHz at −54 dB of the strongest mesh line; R = 3 puts it at −67 dB, R = 4 at
+       −76 dB. Any integer R then (not only powers of two): the filter and the decimation take any."""
+    import math
+
+    from ..dynamics import natural_frequencies
+
+    f_max = float(np.max(natural_frequencies(model).frequencies))
+    r = max(2, int(2 ** math.ceil(math.log2(4.0 * f_max / sample_rate))))
+    if fold_margin is not None:
+        r = max(r, int(math.ceil(fold_margin * f_max / sample_rate + PASSBAND - 1e-12)))
+    return r
+
+
+def channel_sources(channels, known) -> tuple[tuple[str, str, int], ...]:
+    """(channel, source, derivative) for each of ``channels``: the smoothest state the channel derives from among
+    the ``known`` channels (``x_acceleration`` ← ``x_displacement`` twice differentiated by the filter, else ←
+    ``x_velocity`` once; ``x_velocity`` ← ``x_displacement`` once), else the channel itself."""
+    known = set(known)
+    out = []
+    for c in channels:
+        src, d = c, 0
+        candidates = ((2, "_displacement"), (1, "_velocity")) if c.endswith("_acceleration") else \
+            ((1, "_displacement"),) if c.endswith("_velocity") else ()
+        stem = c.rsplit("_", 1)[0]
+        for dd, suffix in candidates:
+            if stem + suffix in known:
+                src, d = stem + suffix, dd
+                break
+        out.append((c, src, d))
+    return tuple(out)
+
+
+class Acquired:
+    """What :meth:`AcquisitionPlan.run` returns (a pytree: it passes through jit and vmap): ``time`` (s, the
+    simulation's own time, at which the nominal pinion angle is Ω t: the phase reference of ``jgear diagnose``),
+    ``channels`` (name → values at the output rate), the solver's ``result`` code and its number of ``steps``."""
+
+    def __init__(self, time, channels, result, steps):
+        self.time, self.channels, self.result, self.steps = time, channels, result, steps
+
+    @property
+    def ok(self):
+        return self.result == 0
+
+
+_jax.tree_util.register_pytree_node(Acquired, lambda a: ((a.time, a.channels, a.result, a.steps), None),
+                                    lambda _, c: Acquired(*c))
+
+
+class AcquisitionPlan:
+    """The acquisition chain of a simulated record, fixed before any solve (concrete numbers only, so that the part
+    that runs — :meth:`run` — works under jit and vmap).
+
+    The model is solved on the jump-aligned step grid (``steps_per_sample`` fixed Dopri8 steps per internal sample
+    interval plus the stiffness jumps) at ``factor`` × ``sample_rate``, from its static equilibrium at t = 0; each
+    channel is filtered by :func:`acquisition_filter` from the smoothest state it derives from
+    (:func:`channel_sources`) and decimated (:func:`decimate`, linear phase: no delay). The first output sample lies
+    at t = ``transient``; the simulation starts the longest filter's half length before it, so ``transient`` must be
+    at least :attr:`min_transient`. ``raw=True``: no filter, the model's channels sampled at ``sample_rate`` (the
+    states as they are; with ``factor`` × ``steps_per_sample`` steps per sample, the same steps as the filtered
+    record). Use :func:`acquire` for one concrete model; a batch (the sweep) builds the plan once, a
+    :meth:`grid` per speed outside jit, and vmaps :meth:`run`."""
+
+    def __init__(self, model, duration: float, sample_rate: float = 51200.0, transient: float | None = None,
+                 channels=None, factor: int | None = None, raw: bool = False, steps_per_sample: int = 1,
+                 where: str = "acquire."):
+        import math
+
+        import jax.numpy as jnp
+
+        from ..errors import JGearError
+
+        if not (isinstance(sample_rate, (int, float)) and math.isfinite(sample_rate) and sample_rate > 0):
+            raise JGearError(f"{where}sample_rate: must be a finite number > 0, got {sample_rate!r}")
+        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+            raise JGearError(f"{where}duration: must be a finite number > 0, got {duration!r}")
+        n = int(round(duration * sample_rate))
+        if n < 2:
+            raise JGearError(f"{where}duration: must cover at least 2 samples at {sample_rate:g} Hz, got "
+                             f"{duration!r} s")
+        if isinstance(steps_per_sample, bool) or not isinstance(steps_per_sample, int) or steps_per_sample < 1:
+            raise JGearError(f"{where}steps_per_sample: must be an integer >= 1, got {steps_per_sample!r}")
+        if factor is None:
+            factor = oversampling_factor(model, sample_rate)
+        if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
+            raise JGearError(f"{where}factor: must be an integer >= 1, got {factor!r}")
+        # shapes only, the initial state included (evaluated eagerly, its many small operations cost seconds)
+        known = _jax.eval_shape(lambda m: m.channels(jnp.zeros(1), m.initial_state()[None]), model)
+        channels = tuple(sorted(known)) if channels is None else tuple(channels)
+        unknown = [c for c in channels if c not in known]
+        if unknown:
+            raise JGearError(f"{where}channels: unknown channel {unknown[0]!r}; known: {', '.join(sorted(known))}")
+        self.sample_rate, self.n, self.factor, self.raw = float(sample_rate), n, int(factor), bool(raw)
+        self.steps_per_sample, self.channels = int(steps_per_sample), channels
+        if raw:
+            self.sources = tuple((c, c, 0) for c in channels)
+            self.filters = {}
+            self.half = 0
+            self.n_int = n
+            self.rate = self.sample_rate
+            self.steps = self.factor * self.steps_per_sample  # solver steps per output sample interval
+        else:
+            self.sources = channel_sources(channels, known)
+            derivatives = sorted({s[2] for s in self.sources})
+            self.filters = {d: acquisition_filter(self.sample_rate, self.factor, d) for d in derivatives}
+            self.half = max(f.size for f in self.filters.values()) // 2
+            self.n_int = self.factor * (n - 1) + 2 * self.half + 1
+            self.rate = self.factor * self.sample_rate
+            self.steps = self.steps_per_sample
+        self.min_transient = self.half / self.rate
+        if transient is None:
+            transient = self.min_transient
+        if not (isinstance(transient, (int, float)) and math.isfinite(transient)) or transient < self.min_transient:
+            what = "the anti-alias filter's half length" if self.half else "the start of the simulation"
+            got = f"{transient:g}" if isinstance(transient, (int, float)) else repr(transient)
+            raise JGearError(f"{where}transient: must be >= {self.min_transient:.4g} s ({what}), got {got}")
+        self.transient = float(transient)
+        self.t0 = self.transient - self.min_transient  # the first internal sample (the sweep's formula, to the digit)
+        if self.t0 < 0:  # rounding only
+            self.t0 = 0.0
+
+    # -- what it is ---------------------------------------------------------------------------------------------
+    @property
+    def t1(self) -> float:
+        """The end of the simulated span (one internal sample past the last)."""
+        return self.t0 + self.n_int / self.rate
+
+    @property
+    def time(self) -> np.ndarray:
+        """The output times (s, from the start of the simulation)."""
+        return self.transient + np.arange(self.n) / self.sample_rate
+
+    def describe(self, adaptive: bool = False) -> str:
+        """One line: what was applied (for a CSV header comment or a log); ``adaptive``: the record was solved by
+        :meth:`run` without a grid."""
+        fs = self.sample_rate
+        per = "sample" if self.raw else "internal sample"
+        solver = ("adaptive Dopri8 (rtol 1e-8, told the jumps)" if adaptive else
+                  f"Dopri8 on the jump-aligned grid, {self.steps} step(s) per {per}")
+        if self.raw:
+            return (f"jgear acquisition: raw (no anti-alias filter): the model's channels sampled at {fs:g} Hz, "
+                    f"{solver}; first sample at t = {self.transient:.6g} s")
+        derived = "; ".join(f"{c} <- {s} ({'d/dt' if d == 1 else 'd2/dt2'})" for c, s, d in self.sources if d) or "none"
+        taps = ", ".join(f"{f.size} taps ({['value', 'first derivative', 'second derivative'][d]})"
+                         for d, f in self.filters.items())
+        return (f"jgear acquisition: oversampling factor {self.factor} (solved at {self.rate:g} Hz, {solver}), "
+                f"linear-phase FIR {taps}, flat band to {PASSBAND * fs:g} Hz ({PASSBAND:g} fs), raised-cosine edge "
+                f"to the cut-off {STOPBAND * fs:g} Hz ({STOPBAND:g} fs), decimated by {self.factor} to {fs:g} Hz; "
+                f"first sample at t = {self.transient:.6g} s; derived in the filter: {derived}")
+
+    def info(self) -> dict:
+        """The filter as numbers (a sidecar or a store's attributes)."""
+        return {"raw": self.raw, "sample_rate_hz": self.sample_rate, "oversampling": 1 if self.raw else self.factor,
+                "solver_steps_per_sample": self.factor * self.steps_per_sample,
+                "fir_taps": {d: int(f.size) for d, f in self.filters.items()},
+                "flat_band_hz": None if self.raw else PASSBAND * self.sample_rate,
+                "cutoff_hz": None if self.raw else STOPBAND * self.sample_rate, "first_sample_s": self.transient}
+
+    # -- the parts that run ---------------------------------------------------------------------------------------
+    def jump_times(self, model, speed: float | None = None) -> np.ndarray:
+        """The stiffness jumps in the simulated span at the nominal angle Ω t (NumPy, outside jit)."""
+        return np.asarray(model.jump_times(self.t1) if speed is None else model.mesh.jump_times(speed, self.t1))
+
+    def grid(self, model, speed: float | None = None):
+        """The jump-aligned step grid (NumPy, outside jit) for ``model`` at pinion ``speed`` rad/s (default the
+        model's own)."""
+        from ..dynamics import aligned_grid
+
+        ts = self.t0 + np.arange(self.n_int) / self.rate
+        return aligned_grid(ts, self.rate, self.steps, self.jump_times(model, speed))
+
+    def run(self, model, grid=None, solver=None, throw: bool = True, jump_ts=None) -> Acquired:
+        """Solve ``model`` on ``grid`` (:meth:`grid`) and apply the chain (traceable: jit, vmap, grad). Without a
+        grid: :func:`~jgear.dynamics.simulate`'s adaptive solver (Dopri8, rtol 1e-8), told the jumps ``jump_ts``
+        (:meth:`jump_times`) if given: the reference, not the fast path."""
+        import jax.numpy as jnp
+
+        from ..dynamics import simulate
+
+        sources = tuple(dict.fromkeys(s for _, s, _ in self.sources))
+        kw = dict(grid=grid) if grid is not None else dict(jump_ts=jump_ts)
+        r = simulate(model, self.n_int / self.rate, self.rate, self.t0, throw=throw, channels=sources,
+                     solver=solver, **kw)
+        if self.raw:
+            out = {c: r.channels[c] for c in self.channels}
+        else:
+            out = {}
+            for c, s, d in self.sources:
+                filt = self.filters[d]
+                skip = self.half - filt.size // 2  # a shorter filter starts later: every output at the same time
+                x = r.channels[s]
+                if skip:
+                    x = x[skip: x.shape[-1] - skip]
+                out[c] = decimate(x, filt, self.factor)
+        return Acquired(jnp.asarray(self.time), out, r.result, r.steps)
+
+
+def acquire(model, duration: float, sample_rate: float = 51200.0, transient: float | None = None, channels=None,
+            factor: int | None = None, raw: bool = False, steps_per_sample: int = 1, solver=None,
+            throw: bool = True, adaptive: bool = False, jit: bool = True) -> tuple[Acquired, AcquisitionPlan]:
+    """A simulated record as an acquisition system gives it: ``model`` (concrete) solved at ``factor`` × the
+    ``sample_rate`` (default :func:`oversampling_factor`) on the jump-aligned grid, each channel anti-alias filtered
+    (linear phase) and decimated; see :class:`AcquisitionPlan`. ``transient``: the first output sample's time
+    (default and minimum: the filter's half length, 2.5 ms at 51.2 kHz with factor 2). ``adaptive``: diffrax's
+    adaptive Dopri8 (rtol 1e-8, told the jumps) instead of the grid: the reference, slower. Returns the record
+    and the plan (``plan.describe()`` says what filter was applied). Under jit or vmap over models, build the plan
+    and its grid outside and trace :meth:`AcquisitionPlan.run` (as the sweep does)."""
+    import equinox as eqx
+
+    plan = AcquisitionPlan(model, duration, sample_rate, transient, channels, factor, raw, steps_per_sample)
+    if adaptive:
+        fn, arg = (lambda m, j: plan.run(m, None, solver, throw, jump_ts=j)), plan.jump_times(model)
+    else:
+        fn, arg = (lambda m, g: plan.run(m, g, solver, throw)), plan.grid(model)
+    return (eqx.filter_jit(fn) if jit else fn)(model, arg), plan

@@ -142,10 +142,12 @@ def sideband_level(tsa, teeth: int, orders: int = 3, max_order: int | None = Non
 
 def indicators(tsa, teeth: int, shaft_orders: int = 3) -> dict:
     """Every TSA-based indicator of a shaft's TSA (one revolution; ``teeth`` of that shaft's gear) as a dict of
-    scalars: rms, peak, crest_factor, kurtosis, fm0, fm4, na4, nb4, m6a, m8a, energy_ratio, sideband_level_factor, sideband_level."""
+    scalars: rms, peak, crest_factor, kurtosis, fm0, fm4, na4, nb4, m6a, m8a, energy_ratio, sideband_level_factor,
+    sideband_level."""
     tsa = jnp.asarray(tsa, dtype=float)
     return {
-        "rms": rms(tsa - tsa.mean(-1, keepdims=True)), "peak": peak(tsa - tsa.mean(-1, keepdims=True)), "crest_factor": crest_factor(tsa - tsa.mean(-1, keepdims=True)),
+        "rms": rms(tsa - tsa.mean(-1, keepdims=True)), "peak": peak(tsa - tsa.mean(-1, keepdims=True)),
+        "crest_factor": crest_factor(tsa - tsa.mean(-1, keepdims=True)),
         "kurtosis": kurtosis(tsa), "fm0": fm0(tsa, teeth), "fm4": fm4(tsa, teeth, shaft_orders),
         "na4": na4(tsa, teeth, shaft_orders), "nb4": nb4(tsa, teeth), "m6a": m6a(tsa, teeth, shaft_orders),
         "m8a": m8a(tsa, teeth, shaft_orders), "energy_ratio": energy_ratio(tsa, teeth, shaft_orders),

@@ -41,7 +41,8 @@ def check_revolutions(n_revs, minimum: int = 3, name: str = "record"):
     """A TSA needs at least ``minimum`` whole revolutions of its shaft (three for the slowest shaft: the average of
     fewer does not separate synchronous from non-synchronous parts)."""
     if not isinstance(n_revs, jax.core.Tracer) and int(n_revs) < minimum:
-        raise JGearError(f"{name}: holds {int(n_revs)} whole revolution(s) of the shaft; the TSA needs at least {minimum}")
+        raise JGearError(f"{name}: holds {int(n_revs)} whole revolution(s) of the shaft; "
+                         f"the TSA needs at least {minimum}")
 
 
 def angle_from_tachometer(pulse_times: Float[ArrayLike, " P"], t: Float[ArrayLike, " n"], pulses_per_rev: int = 1):
@@ -62,8 +63,9 @@ def angle_from_tachometer(pulse_times: Float[ArrayLike, " P"], t: Float[ArrayLik
                              f"near t = {p[i + 1]:.6g} s")
         if ratio.max() > MAX_INTERVAL_RATIO:
             i = int(np.argmax(ratio))
-            raise JGearError(f"tachometer: the speed changes by {100 * (ratio[i] - 1):.0f} % between consecutive pulses "
-                             f"near t = {p[i + 1]:.6g} s; the resampler handles at most {100 * (MAX_INTERVAL_RATIO - 1):.0f} %")
+            raise JGearError(f"tachometer: the speed changes by {100 * (ratio[i] - 1):.0f} % "
+                             f"between consecutive pulses near t = {p[i + 1]:.6g} s; "
+                             f"the resampler handles at most {100 * (MAX_INTERVAL_RATIO - 1):.0f} %")
     count = jnp.arange(pulse_times.size) * (2 * jnp.pi / pulses_per_rev)
     t = jnp.asarray(t, dtype=float)
     inside = jnp.interp(t, pulse_times, count)

@@ -1,4 +1,5 @@
-"""Compound transmission stiffness of a gear–shaft system and the lever–laser twist measurement (seed 001 §3).
+"""Compound transmission stiffness of a gear–shaft system and the lever–laser twist measurement (after *Mesh
+Stiffness and Dynamics of Pitted Helical Gears*, docs/references.md).
 
 All torsional stiffnesses are in N·m/rad and referred to the driving (pinion) shaft. A torque T₁ on the driving
 shaft twists it by θ₁ = T₁/k₁, the mesh by θ_pg = T₁/k_n (pinion rotation at a fixed gear) and the driven shaft, which
@@ -9,13 +10,13 @@ carries T₂ = i T₁, by θ₂ = i T₁/k₂; seen from the input the driven-sh
 with the torsional mesh stiffness k_n = r_b1² k (k the rectilinear mesh stiffness along the transverse line of
 action, N/m) and the shaft stiffness k = G J / L, J = π D⁴/32 (solid round shaft).
 
-Seed 001 also writes a solid pair's mesh stiffness as the *sum* k_n = k_shaft,p + k_pg + k_shaft,g; elements that
+The paper also writes a solid pair's mesh stiffness as the *sum* k_n = k_shaft,p + k_pg + k_shaft,g; elements that
 carry the same torque one after another are in series, so their compliances add (as in the formula above), not
 their stiffnesses. jgear does not use the sum.
 
 The lever–laser rig: T = F L_arm; a laser on a shaft moves its spot by ΔL on a wall at distance L_w, so the shaft
 turns by θ = arctan(ΔL / L_w) ≈ ΔL / L_w; with the four sensors s1…s4 (s1, s2 on the driving shaft, s3, s4 on the
-driven shaft) the seed's total twist is θ_total = (θ_s1 − θ_s2) + i (θ_s3 − θ_s4) and k_total = T / θ_total.
+driven shaft) the paper's total twist is θ_total = (θ_s1 − θ_s2) + i (θ_s3 − θ_s4) and k_total = T / θ_total.
 That sum holds the two shaft twists only: it includes the mesh twist when s2 and s3 see the *same* side of the mesh
 (θ_s2 = i θ_s3 kinematically, no mesh deflection between them), e.g. s2 on the pinion body and s3 referred
 through the mesh; with s2 on the pinion and s3 on the gear the mesh twist θ_s2 − i θ_s3 must be added
@@ -32,7 +33,8 @@ from jaxtyping import Array, ArrayLike, Float
 from ..errors import GeometryError
 
 
-def torsional_mesh_stiffness(base_radius: Float[ArrayLike, ""], stiffness: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
+def torsional_mesh_stiffness(base_radius: Float[ArrayLike, ""],
+                             stiffness: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
     """k_n = r_b² k: torsional (N·m/rad) from rectilinear (N/m) mesh stiffness, r_b the pinion base radius (m)."""
     return jnp.asarray(base_radius) ** 2 * jnp.asarray(stiffness)
 
@@ -77,7 +79,8 @@ def lever_torque(force: Float[ArrayLike, "..."], arm: Float[ArrayLike, ""]) -> F
     return jnp.asarray(force) * jnp.asarray(arm)
 
 
-def laser_angle(spot_shift: Float[ArrayLike, "..."], distance: Float[ArrayLike, ""], small: bool = False) -> Float[Array, "..."]:
+def laser_angle(spot_shift: Float[ArrayLike, "..."], distance: Float[ArrayLike, ""],
+                small: bool = False) -> Float[Array, "..."]:
     """θ = arctan(ΔL / L) (rad) from the laser-spot shift ΔL on a wall at distance L (m); ``small``: ΔL / L."""
     r = jnp.asarray(spot_shift) / jnp.asarray(distance)
     return r if small else jnp.arctan(r)
@@ -86,7 +89,7 @@ def laser_angle(spot_shift: Float[ArrayLike, "..."], distance: Float[ArrayLike, 
 def measured_compound_stiffness(torque, theta_s1, theta_s2, theta_s3, theta_s4, ratio, include_mesh: bool = False):
     """(θ_total, k_total = T / θ_total) from the four sensor angles (rad) of the lever–laser rig.
 
-    θ_total = (θ_s1 − θ_s2) + i (θ_s3 − θ_s4) (seed 001 §3.1); ``include_mesh`` adds the mesh twist θ_s2 − i θ_s3
+    θ_total = (θ_s1 − θ_s2) + i (θ_s3 − θ_s4) (the paper's); ``include_mesh`` adds the mesh twist θ_s2 − i θ_s3
     (sensors s2 on the pinion, s3 on the gear), giving θ_s1 − i θ_s4.
     """
     i = jnp.asarray(ratio)

@@ -2,7 +2,7 @@
 
 Units follow the standard: N/(mm·µm) per unit face width (1 N/(mm·µm) = 1e9 N/m²); multiply by b (m) and 1e9
 for N/m. Constants as transcribed by several independent public implementations and reproduced on the
-ISO/TR 6336-30 example (../shared/reference/formulas.md §4).
+ISO/TR 6336-30 example.
 
     q′ = C1 + C2/z_n1 + C3/z_n2 + C4 x1 + C5 x1/z_n1 + C6 x2 + C7 x2/z_n2 + C8 x1² + C9 x2²   (mm·µm/N)
     c′_th = 1/q′,  c′ = c′_th C_M C_R C_B cos β (E/E_st),  c_γα = c′ (0.75 ε_α + 0.25),  c_γβ = 0.85 c_γα

@@ -9,8 +9,8 @@ contact for θ_start ≤ θ_loc < θ_end (``GearPair.contact_window``).
 Helical pairs are cut into ``n_slices`` transverse slices across the face; slice j (of width b/n_slices, centred
 at axial position z_j) meets the line of action z_j tan β_b later, i.e. at θ_loc − z_j tan β_b / r_b1. With β = 0
 every slice coincides and the result equals the single-slice spur computation exactly. The helical refinements of
-seed 001 (load-dependent Hertz stiffness, the multi-tooth foundation correction C_f*, the transverse/normal direction)
-are static options, off by default (:mod:`._helical`, docs/helical.md).
+the pitted-helical-gear paper (load-dependent Hertz stiffness, the multi-tooth foundation correction C_f*, the
+transverse/normal direction) are static options, off by default (:mod:`._helical`, docs/helical.md).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
 from ..errors import CaseError, GeometryError
 from ..geometry import GearPair
+from ..tooth._foundation import AbstractFoundation, SainsotFoundation
+from ..tooth._quadrature import gauss_legendre
+from ..tooth._tooth import tooth_compliance
 from ._contact import LoadedContact, share_load
-from ._foundation import AbstractFoundation, SainsotFoundation
 from ._helical import slice_stiffness
-from ._quadrature import gauss_legendre
-from ._tooth import tooth_compliance
 
 
 def candidate_pairs(theta, start, pitch, max_pairs: int):
@@ -80,8 +80,9 @@ class PairComponents(eqx.Module):
 # A pit edge on a slice boundary (6 slices of a 12 mm face and a pit 4–8 mm across it) covers the slice up to
 # rounding, and width − lost is then 0 or one ulp (4e-19 m) depending on how XLA fused that evaluation: the
 # stiffness counted the slice as touching with a 1-ulp contact (k ≈ 7e-8 N/m) while the friction, which recomputed
-# the width, divided the slice load by a contact length of exactly 0 (Hertz pressure inf, μ NaN: the vmapped seed 001
-# batch went non-finite). Every test of the remaining width goes through :func:`remaining_width`.
+# the width, divided the slice load by a contact length of exactly 0 (Hertz pressure inf, μ NaN: a vmapped batch on
+# the pitted-helical-gear paper's pair went non-finite). Every test of the remaining width goes through
+# :func:`remaining_width`.
 NO_CONTACT_FRACTION = 1e-9
 
 
@@ -122,10 +123,10 @@ class MeshStiffness(eqx.Module):
         load: tooth force F = T₁ / r_b1 (N) along the transverse line of action (the normal force of a spur gear);
             needed with profile deviations (loaded contact) and with ``hertz="load"``.
         hertz: ``"constant"`` (default; k_h = π E Δw / (4(1 − ν²)), load independent) or ``"load"``
-            (k_h = E^0.9 L^0.8 F_i^0.1 / 1.275 per slice with the slice load from the load-sharing ratio, seed 001
-            §1.4; static).
+            (k_h = E^0.9 L^0.8 F_i^0.1 / 1.275 per slice with the slice load from the load-sharing ratio, the
+            pitted-helical-gear paper; static).
         foundation_coupling: λ ∈ [0, 1) of the multi-tooth foundation correction C_f* = 1 + λ (1/lsr − 1)
-            (seed 001 §1.5; static; default 0 = none).
+            (the pitted-helical-gear paper; static; default 0 = none).
         direction: ``"transverse"`` (default; force and deflection along the transverse line of action) or
             ``"normal"`` (along the flank normal: K / cos²β_b) (static).
 
@@ -268,7 +269,8 @@ class MeshStiffness(eqx.Module):
         zj = (jnp.arange(self.n_slices) + 0.5) * self.slice_width
         return zj * jnp.tan(p.base_helix_angle) / p.base_radius[0]
 
-    def components(self, theta_loc: Float[ArrayLike, "..."], width: Float[ArrayLike, ""] | None = None) -> PairComponents:
+    def components(self, theta_loc: Float[ArrayLike, "..."],
+                   width: Float[ArrayLike, ""] | None = None) -> PairComponents:
         """All compliances of one healthy tooth pair (a slice of ``width``, default the face width) at θ_loc."""
         p = self.pair
         width = p.face_width if width is None else width
@@ -312,7 +314,7 @@ class MeshStiffness(eqx.Module):
                 delta[c][m] = delta[c][m] + jnp.where(on, change[c], 0.0)
             lost = lost + jnp.where(on, change[3], 0.0)
         t = comp.teeth
-        stack = lambda d: jnp.stack(d, -1)  # noqa: E731
+        stack = lambda d: jnp.stack(d, -1)
         teeth_c = ToothCompliance(
             t.bending + stack(delta[0]), t.shear + stack(delta[1]), t.axial + stack(delta[2]), t.foundation
         )

@@ -20,12 +20,13 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
+from ._abstract import AbstractMeshStiffness
 from ._contact import share_load
 from ._helical import slice_stiffness
 from ._mesh import MeshStiffness, candidate_pairs
 
 
-class MeshStiffnessTable(eqx.Module):
+class MeshStiffnessTable(AbstractMeshStiffness):
     """k(θ) from tabulated tooth compliances; build with :func:`tabulate`."""
 
     window: Float[Array, "2"]
@@ -119,7 +120,8 @@ class MeshStiffnessTable(eqx.Module):
         sorted; concrete). Pair n engages at θ = window₀ + n·pitch + offset and leaves at window₁ + n·pitch + offset."""
         w0, w1, pitch = (float(x) for x in (self.window[0], self.window[1], self.pitch))
         offsets = np.asarray(self.offsets, dtype=float)
-        n = np.arange(int(np.floor((-w1 - offsets.max()) / pitch)) - 1, int(np.ceil((theta_max - w0 - offsets.min()) / pitch)) + 1)
+        n = np.arange(int(np.floor((-w1 - offsets.max()) / pitch)) - 1,
+                      int(np.ceil((theta_max - w0 - offsets.min()) / pitch)) + 1)
         edges = (np.array([w0, w1])[:, None, None] + n[None, :, None] * pitch + offsets[None, None, :]).ravel()
         return np.unique(edges[(edges > 0.0) & (edges < theta_max)])
 
@@ -149,7 +151,7 @@ def tabulate(mesh: MeshStiffness, n_nodes: int = 129) -> MeshStiffnessTable:
         d_bend, d_shear, d_axial, _ = mesh.fault_change(f, local)  # (n, S)
         select = f.applies_to(jnp.arange(p.teeth[m]))[:, None, None]
         rows[m] = rows[m] + jnp.where(select, (d_bend + d_shear + d_axial).T, 0.0)
-    slope = lambda rows: interpax.approx_df(nodes, rows, method="cubic2", axis=-1, bc_type="not-a-knot")  # noqa: E731
+    slope = lambda rows: interpax.approx_df(nodes, rows, method="cubic2", axis=-1, bc_type="not-a-knot")
     return MeshStiffnessTable(
         window=window,
         nodes=nodes,

@@ -20,10 +20,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import signals
+from .._members import MEMBERS
 from ..errors import CaseError
 from ._spec import SweepSpec
 
-SHAFTS = ("pinion", "gear")
+SHAFTS = MEMBERS  # one TSA per member's shaft
 PASSBAND = 0.42  # the acquisition filter is flat to this fraction of the sample rate
 HARMONICS = 3  # mesh harmonics in the sideband table
 SIDEBANDS = 3  # sideband orders ±1 … ±3 per harmonic
@@ -39,13 +40,12 @@ class SweepModel:
     """The template model of a sweep and the map (severities, speed, torque) → the case's model (traceable)."""
 
     def __init__(self, spec: SweepSpec):
-        from ..cli import build_mesh, build_model
+        from ..case import build_mesh, build_model, faults_from_case, load_case
         from ..faults import FourierGearError
-        from ..io import faults_from_case, load_case
 
         case = load_case(spec.case_path) if spec.case_path is not None else None
         if case is None:
-            from ..io import example_case_path
+            from ..case import example_case_path
 
             case = load_case(example_case_path())
         self.pair = case.pair
@@ -152,8 +152,9 @@ class BatchRunner:
         fp_min = min(spec.speed_rpm) / 60.0
         slowest = fp_min * z1 / z2
         if (self.n - 1) / spec.sample_rate * slowest < 3:
-            raise CaseError(f"sweep.duration: {spec.duration:g} s holds {(self.n - 1) / spec.sample_rate * slowest:.2f} "
-                            f"revolutions of the gear at {min(spec.speed_rpm):g} rpm; the TSA needs at least 3 "
+            raise CaseError(f"sweep.duration: {spec.duration:g} s holds "
+                            f"{(self.n - 1) / spec.sample_rate * slowest:.2f} revolutions of the gear "
+                            f"at {min(spec.speed_rpm):g} rpm; the TSA needs at least 3 "
                             f"(duration >= {3 / slowest + 1 / spec.sample_rate:.4g} s)")
         if spec.sample_rate <= 2 * fp_max * z1:
             raise CaseError(f"sweep.sample_rate: must exceed twice the mesh frequency ({2 * fp_max * z1:g} Hz)")
@@ -168,25 +169,20 @@ class BatchRunner:
         known = self._channels()
         if spec.channel not in known:
             raise CaseError(f"sweep.channel: unknown channel {spec.channel!r}; known: {', '.join(sorted(known))}")
-        self.source, derivative = spec.channel, 0
-        for d, stem in ((2, "_displacement"), (1, "_velocity")):  # the smoothest state the channel derives from
-            base = spec.channel.replace("_acceleration", stem)
-            if spec.channel.endswith("_acceleration") and base in known:
-                self.source, derivative = base, d
-                break
-        self.filt = signals.acquisition_filter(spec.sample_rate, self.R, derivative)
-        half = self.filt.size // 2
-        self.n_int = self.R * (self.n - 1) + self.filt.size
-        self.t0 = spec.transient - half / (self.R * spec.sample_rate)  # the first internal sample
-        if self.t0 < 0:
-            raise CaseError(f"sweep.transient: must be >= {half / (self.R * spec.sample_rate):.4g} s (the anti-alias "
-                            f"filter's half length), got {spec.transient:g}")
+        # the acquisition chain (jgear.signals.AcquisitionPlan: the one code path of simulate, sweep and demo)
+        self.plan = signals.AcquisitionPlan(self.sm.model, spec.duration, spec.sample_rate, spec.transient,
+                                            channels=(spec.channel,), factor=self.R, steps_per_sample=self.steps,
+                                            where="sweep.")
+        (_, self.source, _), = self.plan.sources
+        self.filt, = self.plan.filters.values()
+        self.n_int, self.t0 = self.plan.n_int, self.plan.t0
         self.max_revs = tuple(int(math.floor(spec.duration * fp_max * zr)) + 1 for zr in (1.0, z1 / z2))
         # samples per revolution: the power of two at or above the record's own rate at the slowest speed (the TSA
         # then only upsamples, by band-limited interpolation)
         shaft_min = (fp_min, fp_min * z1 / z2)
         self.spr = tuple(int(2 ** math.ceil(math.log2(spec.sample_rate / f))) for f in shaft_min)
-        self.max_order = {sh: min(spr // 2, (HARMONICS + 1) * z + SIDEBANDS) for sh, spr, z in zip(SHAFTS, self.spr, (z1, z2))}
+        self.max_order = {sh: min(spr // 2, (HARMONICS + 1) * z + SIDEBANDS)
+                          for sh, spr, z in zip(SHAFTS, self.spr, (z1, z2))}
         self.devices = jax.local_devices()
         self.batch = spec.batch_size
         self._fn = None
@@ -199,40 +195,26 @@ class BatchRunner:
         the record before the anti-alias filter can remove it; at R·fs = 25.6 kHz the 23/84 pair (highest mode
         13 kHz) folded the 26th mesh harmonic onto pinion order 25 at 2465 rpm (a healthy sideband level of 0.055
         instead of 0.0007)."""
-        from ..dynamics import natural_frequencies
-
-        f_max = float(np.max(natural_frequencies(self.sm.model).frequencies))
-        return max(2, int(2 ** math.ceil(math.log2(4.0 * f_max / self.spec.sample_rate))))
+        return signals.oversampling_factor(self.sm.model, self.spec.sample_rate, fold_margin=None)
 
     def _channels(self):
-        return jax.eval_shape(self.sm.model.channels, jnp.zeros(1), jnp.zeros((1, self.sm.model.initial_state().size)))
+        return jax.eval_shape(lambda m: m.channels(jnp.zeros(1), m.initial_state()[None]), self.sm.model)  # shapes only
 
     def grid(self, rpm: float):
         """The jump-aligned step grid of a case at ``rpm`` (cached per speed)."""
-        from ..dynamics import aligned_grid
-
         if rpm not in self._grids:
-            spec = self.spec
-            speed = rpm * 2 * math.pi / 60
-            rate = self.R * spec.sample_rate
-            t1 = self.t0 + self.n_int / rate
-            table = self.sm.model.mesh.stiffness
-            jumps = table.jump_angles(speed * t1) / speed
             if len(self._grids) > 64:  # a Latin hypercube has a speed per case: keep a few
                 self._grids.pop(next(iter(self._grids)))
-            self._grids[rpm] = aligned_grid(self.t0 + np.arange(self.n_int) / rate, rate,
-                                            self.steps, jumps)
+            self._grids[rpm] = self.plan.grid(self.sm.model, rpm * 2 * math.pi / 60)
         return self._grids[rpm]
 
     def case_function(self, solver=None):
         """The per-case function ``one(kind, severity, rpm, torque, index, grid) -> outputs dict`` that the sweep
         vmaps: model → solve → acquisition chain (decimation, sensor noise seeded by ``index``) → TSA per shaft →
         order spectra, indicators, sidebands. It is differentiable in ``severity``, ``rpm`` and ``torque`` (a
-        differentiable layer: ``jax.grad`` of a loss on its outputs reaches the fault size). ``solver``: a diffrax solver
-        (default Dopri8); forward-mode derivatives (``jax.jvp``, ``jax.jacfwd``) need one whose stage loop supports
-        them, e.g. ``diffrax.Dopri8(scan_kind="bounded")``."""
-        from ..dynamics import simulate
-
+        differentiable layer: ``jax.grad`` of a loss on its outputs reaches the fault size). ``solver``: a diffrax
+        solver (default Dopri8); forward-mode derivatives (``jax.jvp``, ``jax.jacfwd``) need one whose stage loop
+        supports them, e.g. ``diffrax.Dopri8(scan_kind="bounded")``."""
         spec, sm, n_kinds = self.spec, self.sm, len(self.spec.kinds)
         z1, z2 = sm.teeth
         key0 = jax.random.key(spec.seed)
@@ -241,17 +223,16 @@ class BatchRunner:
             sev = jnp.where(jnp.arange(n_kinds) == kind, severity, 0.0)
             speed = rpm * (2 * jnp.pi / 60)
             model = sm.case_model(sev, speed, torque)
-            rate = self.R * spec.sample_rate
-            r = simulate(model, self.n_int / rate, rate, self.t0, grid=grid, throw=False, channels=(self.source,),
-                         solver=solver)
-            x = signals.decimate(r.channels[self.source], self.filt, self.R)  # the acquisition chain
+            r = self.plan.run(model, grid, solver=solver, throw=False)  # the acquisition chain
+            x = r.channels[spec.channel]
             x = x - x.mean()
             if math.isfinite(spec.noise_snr_db):
                 sigma = signals.rms(x) * 10 ** (-spec.noise_snr_db / 20)
                 x = x + sigma * jax.random.normal(jax.random.fold_in(key0, index), x.shape)
             out = {"solver_result": r.result}
             f_p = speed / (2 * jnp.pi)
-            for shaft, shaft_hz, z, max_revs, spr in zip(SHAFTS, (f_p, f_p * z1 / z2), (z1, z2), self.max_revs, self.spr):
+            for shaft, shaft_hz, z, max_revs, spr in zip(SHAFTS, (f_p, f_p * z1 / z2), (z1, z2), self.max_revs,
+                                                          self.spr):
                 n_revs = jnp.floor((self.n - 1) * shaft_hz / spec.sample_rate).astype(int)
                 tsa = signals.time_synchronous_average(x, spec.sample_rate, shaft_hz, spr, n_revs, max_revs=max_revs)
                 # keep the orders inside the acquisition filter's flat band (above it: interpolation images)

@@ -5,7 +5,7 @@ case = "case.toml"              # optional, relative to this file; default: jgea
 
 [sweep]
 design = "grid"                 # grid | latin_hypercube
-samples = 32                    # latin_hypercube: cases per fault kind
+# samples = 32                  # latin_hypercube only: cases per fault kind (an error on a grid)
 seed = 0                        # the Latin hypercube draw and the sensor noise
 speed_rpm = [1000.0, 2000.0]    # grid: the levels (or {min, max, num}); latin_hypercube: [min, max]
 torque = [10.0, 30.0]           # N m, likewise
@@ -33,13 +33,18 @@ severity = "depth"              # the key of that table that is swept
 levels = [0.5e-3, 1.0e-3, 2.0e-3, 3.0e-3]   # grid: levels (or {min, max, num}); latin_hypercube: [min, max]
 ```
 
-Everything is checked here, before anything is computed or written: unknown keys, empty ranges, a severity key
-the fault does not have, a severity the fault model rejects (e.g. a crack deeper than the tooth), a record shorter
-than three revolutions of the slowest shaft.
+Everything is checked before anything is computed or written. Here: unknown or misspelled keys and tables
+anywhere (the error names the key and lists the known ones), keys the design does not read (``samples`` on a grid,
+``num`` in a Latin-hypercube range), empty ranges, a grid level given twice (``sweep.speed_rpm``, ``sweep.torque``,
+``kind[i].levels``: duplicate cases in the store) and two kinds that would give the same cases. When the sweep's
+model is built (:class:`~jgear.sweep.SweepModel`), still before the store is made: the fault tables (their keys
+too), a severity key the fault does not have, a severity the fault model rejects (e.g. a crack deeper than the
+tooth), a record shorter than three revolutions of the slowest shaft.
 """
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import math
@@ -54,9 +59,20 @@ from ..errors import CaseError
 
 _SWEEP_KEYS = {
     "design": "grid", "samples": 16, "seed": 0, "speed_rpm": None, "torque": None, "duration": 1.0,
-    "transient": 0.05, "sample_rate": 51200.0, "channel": "pinion_y_acceleration", "noise_snr_db": 30.0, "batch_size": 16, "steps_per_sample": "auto", "oversampling": "auto",
+    "transient": 0.05, "sample_rate": 51200.0, "channel": "pinion_y_acceleration", "noise_snr_db": 30.0,
+    "batch_size": 16, "steps_per_sample": "auto", "oversampling": "auto",
 }
 _KIND_KEYS = ("name", "fault", "severity", "levels")
+_TOP_KEYS = ("case", "sweep", "kind")
+_RANGE_KEYS = ("min", "max", "num")
+
+
+def _unknown(where: str, key: str, known, noun: str = "key") -> CaseError:
+    """The error for an unknown key: names it, lists the known ones and suggests the closest."""
+    known = tuple(known)
+    close = difflib.get_close_matches(str(key), known, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return CaseError(f"{where}: unknown {noun} (known: {', '.join(known)}){hint}")
 
 
 @dataclass(frozen=True)
@@ -119,9 +135,12 @@ class SweepSpec:
 
 def _levels(value, where: str, design: str, positive: bool) -> tuple[float, ...]:
     if isinstance(value, dict):
-        unknown = set(value) - {"min", "max", "num"}
-        if unknown:
-            raise CaseError(f"{where}.{sorted(unknown)[0]}: unknown key (known: min, max, num)")
+        for key in value:
+            if key not in _RANGE_KEYS:
+                raise _unknown(f"{where}.{key}", key, _RANGE_KEYS)
+        if design != "grid" and "num" in value:
+            raise CaseError(f"{where}.num: only read by design = 'grid' (a Latin hypercube draws sweep.samples values "
+                            f"from [min, max])")
         for key in ("min", "max"):
             if key not in value:
                 raise CaseError(f"{where}.{key}: missing key")
@@ -148,7 +167,15 @@ def _levels(value, where: str, design: str, positive: bool) -> tuple[float, ...]
         raise CaseError(f"{where}: values must be > 0, got {vals!r}")
     if any(x < 0 for x in vals):
         raise CaseError(f"{where}: values must be >= 0, got {vals!r}")
-    if design != "grid":
+    if design == "grid":
+        seen = set()
+        for x in vals:
+            if float(x) in seen:
+                how = " (min = max with num > 1)" if isinstance(value, dict) else ""
+                raise CaseError(f"{where}: repeated value {float(x)!r}{how}; each level gives its own cases, so a "
+                                f"repeated one would give duplicate cases")
+            seen.add(float(x))
+    else:
         if len(vals) == 1:
             vals = [vals[0], vals[0]]
         if len(vals) != 2 or vals[1] < vals[0]:
@@ -170,15 +197,15 @@ def _positive(t: dict, key: str, integer: bool = False, allow_inf: bool = False)
 
 def parse_sweep(text: str, source: str = "<sweep>", base: Path | None = None) -> SweepSpec:
     """Parse and check a sweep file's text (``base``: the folder relative case paths start from)."""
-    from ..io import example_case_path
+    from ..case import example_case_path
 
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise CaseError(f"{source}: not valid TOML ({e})") from None
     for key in doc:
-        if key not in ("case", "sweep", "kind"):
-            raise CaseError(f"{source}: unknown key {key!r} (known: case, sweep, kind)")
+        if key not in _TOP_KEYS:
+            raise _unknown(f"{source}: {key}", key, _TOP_KEYS, "top-level key or table")
     case = doc.get("case")
     if case is not None and not isinstance(case, str):
         raise CaseError(f"case: expected a file name, got {case!r}")
@@ -186,14 +213,19 @@ def parse_sweep(text: str, source: str = "<sweep>", base: Path | None = None) ->
     if not case_path.is_file():
         raise CaseError(f"case: no such file {str(case_path)!r}")
     sweep = doc.get("sweep")
-    if not isinstance(sweep, dict):
+    if sweep is None:
         raise CaseError(f"{source}: missing [sweep] table")
+    if not isinstance(sweep, dict):
+        raise CaseError(f"sweep: expected one [sweep] table, got {type(sweep).__name__}")
     for key in sweep:
         if key not in _SWEEP_KEYS:
-            raise CaseError(f"sweep.{key}: unknown parameter (known: {', '.join(_SWEEP_KEYS)})")
+            raise _unknown(f"sweep.{key}", key, _SWEEP_KEYS, "parameter")
     s = {**_SWEEP_KEYS, **sweep}
     if s["design"] not in ("grid", "latin_hypercube"):
         raise CaseError(f"sweep.design: must be 'grid' or 'latin_hypercube', got {s['design']!r}")
+    if s["design"] == "grid" and "samples" in sweep:
+        raise CaseError("sweep.samples: only read by design = 'latin_hypercube' (a grid runs every level of every "
+                        "axis); remove it or set design")
     for key in ("speed_rpm", "torque"):
         if s[key] is None:
             raise CaseError(f"sweep.{key}: missing key")
@@ -214,14 +246,18 @@ def parse_sweep(text: str, source: str = "<sweep>", base: Path | None = None) ->
     if not isinstance(s["channel"], str):
         raise CaseError(f"sweep.channel: expected a channel name, got {s['channel']!r}")
     kinds_doc = doc.get("kind")
-    if not isinstance(kinds_doc, list) or not kinds_doc:
+    if kinds_doc is None or (isinstance(kinds_doc, list) and not kinds_doc):
         raise CaseError(f"{source}: no [[kind]] tables (at least one fault kind, e.g. name = \"healthy\")")
+    if not isinstance(kinds_doc, list):
+        raise CaseError(f"kind: expected an array of tables [[kind]], got {type(kinds_doc).__name__}")
     kinds, names = [], set()
     for i, kt in enumerate(kinds_doc):
         where = f"kind[{i}]"
+        if not isinstance(kt, dict):
+            raise CaseError(f"{where}: expected a [[kind]] table, got {kt!r}")
         for key in kt:
             if key not in _KIND_KEYS:
-                raise CaseError(f"{where}.{key}: unknown key (known: {', '.join(_KIND_KEYS)})")
+                raise _unknown(f"{where}.{key}", key, _KIND_KEYS)
         name = kt.get("name")
         if not isinstance(name, str) or not name:
             raise CaseError(f"{where}.name: missing key")
@@ -243,7 +279,27 @@ def parse_sweep(text: str, source: str = "<sweep>", base: Path | None = None) ->
             raise CaseError(f"{where}.levels: missing key")
         levels = _levels(kt["levels"], f"{where}.levels", s["design"], positive=False)
         kinds.append(Kind(name, dict(fault), key, levels))
+    if s["design"] == "grid":
+        _no_repeated_kinds(kinds)
     return SweepSpec(source, None if case is None else case_path, case_path.read_text(), s, tuple(kinds), text)
+
+
+def _no_repeated_kinds(kinds: list[Kind]) -> None:
+    """On a grid, two kinds with the same fault table and swept key that share a level (or two healthy kinds) would
+    give the same cases twice."""
+    seen: dict[str, list[int]] = {}
+    for i, k in enumerate(kinds):
+        ident = json.dumps([k.fault, k.severity], sort_keys=True, default=str)
+        for j in seen.get(ident, []):
+            other = kinds[j]
+            if k.fault is None:
+                raise CaseError(f"kind[{i}]: a second healthy kind (kind[{j}] {other.name!r} is healthy too): the "
+                                f"same cases twice")
+            common = sorted(set(k.levels) & set(other.levels))
+            if common:
+                raise CaseError(f"kind[{i}].levels: {k.severity} = {common[0]!r} repeats kind[{j}] {other.name!r} "
+                                f"(the same fault table): the same cases twice")
+        seen.setdefault(ident, []).append(i)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:

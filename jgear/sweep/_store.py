@@ -7,20 +7,43 @@ indicator with a ``shaft`` dimension, ``sidebands`` (case, shaft, harmonic, side
 ``completed``. A batch writes its region of the data variables first and its ``completed`` flags after; Zarr's
 local store writes each chunk atomically (temporary file + rename), so a batch killed mid-write is simply redone on
 the next run, and nothing is counted twice. The store is first built under a temporary name and renamed into place.
+
+Every array has a data type the Zarr v3 specification defines (floats, integers, and the ``shaft`` names as
+variable-length UTF-8 strings, not NumPy's fixed-length UTF-32, which Zarr v3 does not specify); the group's
+metadata is also consolidated (``zarr.json`` of the group), which readers that do not know it simply ignore, so
+``xarray.open_zarr`` opens the store without a warning.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import CaseError
+from ..io import atomic_write
 from ._batch import HARMONICS, INDICATORS, SHAFTS, SIDEBANDS, BatchRunner
 
 UNITS = {"severity": "SI (see attrs severity_keys)", "speed_rpm": "rpm", "torque": "N m", "order": "shaft order"}
+
+
+def _names(names) -> np.ndarray:
+    """Strings as an object array: xarray stores it as Zarr v3's variable-length UTF-8 ``string`` data type (a
+    list or a ``<U`` array would become the unspecified fixed-length UTF-32 one)."""
+    return np.array(list(names), dtype=object)
+
+
+def _write_template(ds, path: Path) -> None:
+    """The store's metadata (no data), consolidated. Zarr notes that consolidated metadata is not yet part of the
+    v3 specification; it is an addition readers may ignore (the arrays' own metadata is complete), so that one
+    notice is not passed on."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part",
+                                category=UserWarning)
+        ds.to_zarr(path, compute=False, mode="w", consolidated=True)
 
 
 def _template(runner: BatchRunner):
@@ -48,9 +71,9 @@ def _template(runner: BatchRunner):
         "sidebands": (("case", "shaft", "harmonic", "sideband"), empty((2, HARMONICS, 2 * SIDEBANDS + 1)),
                       {"units": chan_units, "long_name": "TSA amplitude at order n·z + k of each shaft"}),
     }
-    coords = {"shaft": list(SHAFTS), "harmonic": np.arange(1, HARMONICS + 1),
+    coords = {"shaft": _names(SHAFTS), "harmonic": np.arange(1, HARMONICS + 1),
               "sideband": np.arange(-SIDEBANDS, SIDEBANDS + 1)}
-    for shaft, spr in zip(SHAFTS, runner.spr):
+    for shaft, spr in zip(SHAFTS, runner.spr, strict=True):
         data[f"tsa_{shaft}"] = ((("case", f"{shaft}_angle")), empty((spr,)),
                                 {"units": chan_units, "long_name": f"time-synchronous average, one {shaft} revolution"})
         m = runner.max_order[shaft] + 1
@@ -83,7 +106,8 @@ def open_or_create(path: str | Path, runner: BatchRunner) -> np.ndarray:
         try:
             ds = xr.open_zarr(path)
         except Exception as e:
-            raise CaseError(f"{path}: exists and is not a readable Zarr store ({type(e).__name__}); remove it") from None
+            raise CaseError(f"{path}: exists and is not a readable Zarr store ({type(e).__name__}); "
+                            f"remove it") from None
         if ds.attrs.get("sweep_digest") != runner.spec.digest:
             raise CaseError(f"{path}: holds another sweep (digest {ds.attrs.get('sweep_digest')!r}, this one "
                             f"{runner.spec.digest!r}); choose another --out or remove it")
@@ -91,7 +115,7 @@ def open_or_create(path: str | Path, runner: BatchRunner) -> np.ndarray:
         return np.flatnonzero(done != 1)
     tmp = path.with_name(path.name + f".partial-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
-    _template(runner).to_zarr(tmp, compute=False, mode="w", consolidated=True)
+    _write_template(_template(runner), tmp)
     os.replace(tmp, path)
     return np.arange(runner.cases["kind"].size)
 
@@ -130,6 +154,5 @@ def export_netcdf(store: str | Path, out: str | Path) -> None:
     ds = xr.open_zarr(store)
     if int(ds["completed"].sum()) != ds.sizes["case"]:
         raise CaseError(f"{store}: the sweep is not complete; run it to the end before exporting")
-    tmp = out.with_name(out.name + ".partial")
-    ds.load().to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, out)
+    data = ds.load()
+    atomic_write(out, lambda tmp: data.to_netcdf(tmp, engine="h5netcdf"))  # nothing left behind on failure

@@ -74,7 +74,8 @@ def updated_case_text(text: str, values: dict[str, np.ndarray], note: str = "") 
         extra = [_line(k, v) for k, v in values.items() if k not in done]
         new = "\n".join(lines[: head + 1] + comment + extra + body + lines[end:]) + "\n"
     elif "support" not in doc:
-        new = text.rstrip("\n") + "\n\n[support]\n" + "\n".join(comment + [_line(k, v) for k, v in values.items()]) + "\n"
+        new = (text.rstrip("\n") + "\n\n[support]\n"
+               + "\n".join(comment + [_line(k, v) for k, v in values.items()]) + "\n")
     try:
         if new is not None and tomllib.loads(new) == expected:
             return new

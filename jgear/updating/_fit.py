@@ -120,14 +120,15 @@ def fit_support(measured: MeasuredFRF, guess: SupportParams, method: str = "lm",
         raise JGearError(f"fit.method: one of {tuple(OPTIMISERS)}, got {method!r}")
     check_measured(measured, min_points=8)
     if tuple(jnp.shape(measured.frf)[1:]) != (2, 2):
-        raise JGearError(f"{measured.source}: the support fit needs a 2×2 FRF matrix, got {jnp.shape(measured.frf)[1:]}")
+        raise JGearError(f"{measured.source}: the support fit needs a 2×2 FRF matrix, "
+                         f"got {jnp.shape(measured.frf)[1:]}")
     bounds = SupportBounds() if bounds is None else bounds
     param = SupportParameterisation.about(guess)
     lo, hi = param.box(bounds)
     weight = residual_weight(measured, resonance_weight, floor)
     residual = _problem_residual(param, measured, weight)
     n = n_residuals(measured)
-    error = lambda th: 0.5 * jnp.sum(residual(th, None) ** 2) / n  # noqa: E731
+    error = lambda th: 0.5 * jnp.sum(residual(th, None) ** 2) / n
     theta_guess = param.theta(guess)
     grid = jnp.clip(start_grid(theta_guess, points, decades), lo, hi)
     best = jnp.argsort(jax.vmap(error)(grid))[: min(starts, grid.shape[0])]

@@ -14,14 +14,18 @@ CSV format (``write_csv`` writes it, ``read_csv`` reads it)::
 
 ``frequency`` in Hz; ``ij_real``, ``ij_imag`` the real and imaginary parts of A_ij in m/s² per N (e^{jωt}
 convention); any subset of the four channels (both parts of each); optional ``ij_coherence`` (γ²) of a channel
-that is given (a channel without one, beside channels with one, gets their mean weight). Bad input raises :class:`~jgear.errors.JGearError` naming the file and what is wrong.
+that is given (a channel without one, beside channels with one, gets their mean weight). Bad input raises
+:class:`~jgear.errors.JGearError` naming the file and what is wrong.
+
+The helpers the file readers share (:func:`assemble`, :func:`check_coherence`, :func:`check_axis`,
+:func:`check_support_channels`, :data:`INDEX`, :func:`jgear.io.atomic_write`) live here; :mod:`._uff` (UFF files) and
+:mod:`._read` (:func:`read_frf`, the reader by suffix) import them, and this module imports neither.
 """
 
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
+import re
 from pathlib import Path
 
 import equinox as eqx
@@ -31,9 +35,12 @@ import numpy as np
 from jaxtyping import Array, Complex, Float
 
 from ..errors import JGearError
+from ..io import atomic_write as atomic_write
+from ..io import describe_text
 
 CHANNELS = ("xx", "xy", "yx", "yy")
-_INDEX = {"xx": (0, 0), "xy": (0, 1), "yx": (1, 0), "yy": (1, 1)}
+INDEX = {"xx": (0, 0), "xy": (0, 1), "yx": (1, 0), "yy": (1, 1)}
+_INDEX = INDEX  # the name ._report imports
 _MAX_COHERENCE = 0.999
 
 
@@ -58,15 +65,15 @@ class MeasuredFRF(eqx.Module):
 
     @classmethod
     def from_arrays(cls, frequency, frf, coherence=None, channels=CHANNELS, source: str = "<arrays>",
-                    min_points: int = 1) -> "MeasuredFRF":
-        """From f (F,) Hz, A (F, 2, 2) (or (F, o, i), all fitted) and optional γ²; only ``channels`` are fitted. Checked (f > 0,
-        increasing, finite data, ≥ ``min_points`` points) when concrete."""
+                    min_points: int = 1) -> MeasuredFRF:
+        """From f (F,) Hz, A (F, 2, 2) (or (F, o, i), all fitted) and optional γ²; only ``channels`` are fitted.
+        Checked (f > 0, increasing, finite data, ≥ ``min_points`` points) when concrete."""
         f = jnp.asarray(frequency, dtype=float)
         a = jnp.asarray(frf, dtype=complex)
         mask = np.zeros(a.shape[1:])
         if a.shape[1:] == (2, 2):
             for ch in channels:
-                mask[_INDEX[ch]] = 1.0
+                mask[INDEX[ch]] = 1.0
         else:
             mask[:] = 1.0
         w = jnp.broadcast_to(jnp.asarray(mask), a.shape) if coherence is None else coherence_weight(coherence) * mask
@@ -79,7 +86,7 @@ class MeasuredFRF(eqx.Module):
     def channels(self) -> tuple[str, ...]:
         """The measured channels ("xx", ...), where the weight is not all zero (concrete arrays only)."""
         w = np.asarray(self.weight)
-        return tuple(ch for ch in CHANNELS if np.any(w[:, _INDEX[ch][0], _INDEX[ch][1]] > 0))
+        return tuple(ch for ch in CHANNELS if np.any(w[:, INDEX[ch][0], INDEX[ch][1]] > 0))
 
 
 def check_measured(m: MeasuredFRF, min_points: int = 1) -> None:
@@ -123,30 +130,6 @@ def check_axis(src: str, f: np.ndarray) -> None:
         raise JGearError(f"{src}: frequencies must be strictly increasing, got {f[k]:g} then {f[k + 1]:g} Hz")
 
 
-def temporary_beside(path: Path) -> Path:
-    """An empty temporary file next to ``path`` (same file system, so a rename is atomic), with the permissions a
-    new file would get (mkstemp's are 0600)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix or ".tmp")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    return Path(tmp)
-
-
-def _atomic(path: Path, write) -> None:
-    """Call ``write(tmp_path)`` and rename the temporary file into ``path``; nothing left behind on failure."""
-    tmp = temporary_beside(path)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_csv(path: str | Path, measured: MeasuredFRF) -> None:
     """Write the measured channels (and their coherence, if any) in the CSV format of the module docstring."""
     path = Path(path)
@@ -154,19 +137,19 @@ def write_csv(path: str | Path, measured: MeasuredFRF) -> None:
     chans = measured.channels
     cols = {"frequency": f}
     for ch in chans:
-        i, j = _INDEX[ch]
+        i, j = INDEX[ch]
         cols[f"{ch}_real"], cols[f"{ch}_imag"] = a[:, i, j].real, a[:, i, j].imag
     if measured.coherence is not None:
         g = np.asarray(measured.coherence)
         for ch in chans:
-            if np.all(np.isfinite(g[:, _INDEX[ch][0], _INDEX[ch][1]])):
-                cols[f"{ch}_coherence"] = g[:, _INDEX[ch][0], _INDEX[ch][1]]
+            if np.all(np.isfinite(g[:, INDEX[ch][0], INDEX[ch][1]])):
+                cols[f"{ch}_coherence"] = g[:, INDEX[ch][0], INDEX[ch][1]]
     data = np.column_stack(list(cols.values()))
 
     def write(tmp):
         np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
 
-    _atomic(path, write)
+    atomic_write(path, write)
 
 
 def read_csv(path: str | Path, min_points: int = 8) -> MeasuredFRF:
@@ -185,8 +168,10 @@ def read_csv(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     known = {"frequency"} | {f"{c}_{p}" for c in CHANNELS for p in ("real", "imag", "coherence")}
     for h in header:
         if h not in known:
-            raise JGearError(f"{src}: unknown column {h!r} (expected frequency and ij_real, ij_imag, ij_coherence "
-                             f"with ij in {', '.join(CHANNELS)})")
+            # a name of lowercase words (a misspelled column) is shown; anything else only described
+            shown = repr(h) if re.fullmatch(r"[a-z]{1,12}(_[a-z]{1,12}){0,2}", h) else f"({describe_text(h)})"
+            raise JGearError(f"{src}: unknown column {shown} in the header (expected frequency and ij_real, ij_imag, "
+                             f"ij_coherence with ij in {', '.join(CHANNELS)})")
     if len(set(header)) != len(header):
         raise JGearError(f"{src}: repeated column in the header {header}")
     if "frequency" not in header:
@@ -199,7 +184,8 @@ def read_csv(path: str | Path, min_points: int = 8) -> MeasuredFRF:
             try:
                 values[r, c] = float(x)
             except ValueError:
-                raise JGearError(f"{src}: data row {r + 1}, column {header[c]!r}: not a number: {x!r}") from None
+                raise JGearError(f"{src}: data row {r + 1}, column {header[c]!r}: "
+                                 f"not a number ({describe_text(x)})") from None
     col = {h: values[:, k] for k, h in enumerate(header)}
     f = col["frequency"]
     chans = []
@@ -217,30 +203,31 @@ def read_csv(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     a = np.zeros((f.size, 2, 2), complex)
     coh = np.full((f.size, 2, 2), np.nan)
     for ch in chans:
-        a[:, _INDEX[ch][0], _INDEX[ch][1]] = col[f"{ch}_real"] + 1j * col[f"{ch}_imag"]
+        a[:, INDEX[ch][0], INDEX[ch][1]] = col[f"{ch}_real"] + 1j * col[f"{ch}_imag"]
         if f"{ch}_coherence" in col:
-            coh[:, _INDEX[ch][0], _INDEX[ch][1]] = _check_coherence(src, ch, col[f"{ch}_coherence"])
+            coh[:, INDEX[ch][0], INDEX[ch][1]] = check_coherence(src, ch, col[f"{ch}_coherence"])
     has_coh = any(f"{ch}_coherence" in col for ch in chans)
-    return _assemble(src, f, a, coh if has_coh else None, chans, min_points)
+    return assemble(src, f, a, coh if has_coh else None, chans, min_points)
 
 
-def _check_coherence(src, ch, g):
+def check_coherence(src, ch, g):
     g = np.asarray(g, dtype=float)
     if not np.all(np.isfinite(g)):
         raise JGearError(f"{src}: the coherence of channel {ch} holds NaN or infinite values")
     if np.any((g < 0) | (g > 1 + 1e-9)):
-        raise JGearError(f"{src}: the coherence of channel {ch} must lie in [0, 1] (γ²), got {g.min():g} to {g.max():g}")
+        raise JGearError(f"{src}: the coherence of channel {ch} must lie in [0, 1] (γ²), got {g.min():g} to "
+                         f"{g.max():g}")
     return np.minimum(g, 1.0)
 
 
-def _assemble(src, f, a, coherence, chans, min_points) -> MeasuredFRF:
+def assemble(src, f, a, coherence, chans, min_points) -> MeasuredFRF:
     """Check the data and build the container. ``coherence`` (F, 2, 2) holds NaN for a channel given without one:
     that channel gets the mean weight of the channels with coherence."""
     mask = np.zeros((2, 2))
     for ch in chans:
-        mask[_INDEX[ch]] = 1.0
+        mask[INDEX[ch]] = 1.0
     for ch in chans:
-        i, j = _INDEX[ch]
+        i, j = INDEX[ch]
         bad = ~np.isfinite(a[:, i, j])
         if np.any(bad):
             raise JGearError(f"{src}: channel {ch} holds NaN or infinite values at {int(bad.sum())} of {f.size} "
@@ -257,14 +244,16 @@ def _assemble(src, f, a, coherence, chans, min_points) -> MeasuredFRF:
     return m
 
 
-def read_frf(path: str | Path, min_points: int = 8) -> MeasuredFRF:
-    """Read measured support FRFs by file suffix: .uff/.unv/.uf (UFF dataset 58) or .csv (module docstring)."""
-    from ._uff import read_uff
-
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix in (".uff", ".unv", ".uf"):
-        return read_uff(path, min_points)
-    if suffix == ".csv":
-        return read_csv(path, min_points)
-    raise JGearError(f"{path}: unknown FRF file type {path.suffix!r} (expected .uff, .unv or .csv)")
+def check_support_channels(m: MeasuredFRF) -> None:
+    """Raise :class:`JGearError` naming ``m.source`` and the missing channels unless ``m`` holds what the 2×2
+    support fit (:func:`~jgear.updating.fit_support`, eight parameters) needs: both direct channels xx and yy, and
+    at least one cross channel xy or yx. A direct channel alone does not hold the other direction's dynamics, and
+    with no cross channel only the product of the cross terms is seen (negating k_xy, k_yx, c_xy and c_yx together
+    leaves A_xx and A_yy unchanged): the fit would return cross terms of either sign."""
+    have = m.channels
+    missing = [ch for ch in ("xx", "yy") if ch not in have]
+    if not ({"xy", "yx"} & set(have)):
+        missing.append("xy or yx")
+    if missing:
+        raise JGearError(f"{m.source}: the support fit needs channels xx, yy and xy or yx; the file holds "
+                         f"{', '.join(have) or 'none'}: missing {', '.join(missing)}")

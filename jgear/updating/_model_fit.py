@@ -5,8 +5,9 @@ The fitted parameters are log scale factors θ = ln s of the diagonal support st
 scales k_xx by s_x, k_yy by s_y and the cross terms by √(s_x s_y) (their ratio to the direct terms is kept).
 The residual is the relative complex FRF error of :mod:`._error` between the model's FRF (:func:`model_frf`; the
 model is linearised once and only its support blocks of K and C are replaced, exact since the support forces are
-linear and independent of the mesh) and the measurement at the given input/output DOFs, minimised by the optimisers of :func:`fit_support` from a multi-start grid over
-the stiffness factors; uncertainties as in :mod:`._uncertainty`, for the updated diagonal values.
+linear and independent of the mesh) and the measurement at the given input/output DOFs, minimised by the optimisers
+of :func:`fit_support` from a multi-start grid over the stiffness factors; uncertainties as in :mod:`._uncertainty`,
+for the updated diagonal values.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
+from .._members import MEMBERS as _MEMBERS
 from ..dynamics import BendingTorsionPair
 from ..errors import JGearError
 from ._error import complex_residual, n_residuals, residual_weight
@@ -26,8 +28,6 @@ from ._measured import MeasuredFRF, check_measured
 from ._model_frf import embed_supports, frf_from_matrices, linear_matrices
 from ._optimise import OPTIMISERS
 from ._uncertainty import gauss_newton_covariance, intervals
-
-_MEMBERS = ("pinion", "gear")
 
 
 class ModelFitResult(eqx.Module):
@@ -72,7 +72,7 @@ def _scaled(model, entries, theta):
 
 
 def fit_model_support(model: BendingTorsionPair, measured: MeasuredFRF, inputs, outputs,
-                      members=("pinion", "gear"), damping: bool = False, method: str = "lm",
+                      members=_MEMBERS, damping: bool = False, method: str = "lm",
                       resonance_weight: float = 0.0, floor: float = 1e-3, points: int = 3, decades: float = 0.5,
                       starts: int = 1, **options) -> ModelFitResult:
     """Fit the support stiffness (and damping) diagonals of ``members`` so that the model's FRFs at ``inputs`` →
@@ -105,7 +105,7 @@ def fit_model_support(model: BendingTorsionPair, measured: MeasuredFRF, inputs, 
         c = c0 + embed_supports(upd.support_damping)
         return complex_residual(frf_from_matrices(m0, c, k, measured.frequency, inputs, outputs), measured, weight)
 
-    error = lambda th: 0.5 * jnp.sum(residual(th, None) ** 2) / n  # noqa: E731
+    error = lambda th: 0.5 * jnp.sum(residual(th, None) ** 2) / n
     n_k = sum(1 for e in entries if e[0] == "support_stiffness")
     axis = np.linspace(-decades, decades, points) * np.log(10.0) if points > 1 else np.zeros(1)
     grid = np.array([list(g) + [0.0] * (p - n_k) for g in itertools.product(axis, repeat=n_k)])

@@ -11,7 +11,7 @@ iterations, each with its zoom line search), converged whether the stopping test
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -72,7 +72,7 @@ def run_lbfgs(residual: Residual, theta0, args, lo, hi, max_steps: int = 500, gt
     ``optax.value_and_grad_from_state``; projected on [lo, hi]; stops when ‖∇L‖∞ ≤ gtol·(L + 1e-12) or when a step
     no longer changes θ."""
     loss = mean_loss(residual)
-    fun = lambda theta: loss(theta, args)  # noqa: E731
+    fun = lambda theta: loss(theta, args)
     opt = optax.lbfgs(memory_size=memory_size)
     value_and_grad = optax.value_and_grad_from_state(fun)
 
@@ -100,7 +100,8 @@ def run_lbfgs(residual: Residual, theta0, args, lo, hi, max_steps: int = 500, gt
 def run_adam_lbfgs(residual: Residual, theta0, args, lo, hi, adam_steps: int = 200, learning_rate: float = 0.02,
                    max_steps: int = 500, gtol: float = 1e-7) -> Out:
     """``adam_steps`` of Adam (to leave a poor start), then L-BFGS to convergence; steps counts both."""
-    theta, k1, _ = run_adam(residual, theta0, args, lo, hi, learning_rate, adam_steps, ftol=0.0, patience=adam_steps + 1)
+    theta, k1, _ = run_adam(residual, theta0, args, lo, hi, learning_rate, adam_steps, ftol=0.0,
+                            patience=adam_steps + 1)
     theta, k2, ok = run_lbfgs(residual, theta, args, lo, hi, max_steps, gtol)
     return theta, k1 + k2, ok
 

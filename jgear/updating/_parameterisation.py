@@ -18,7 +18,6 @@ from ..errors import JGearError
 from ._support_frf import SupportParams
 
 
-
 class SupportBounds(eqx.Module):
     """Box bounds of the support fit: direct stiffness (lo, hi) N/m and direct damping (lo, hi) N s/m per bearing,
     and the largest |cross-coupled / direct| ratio ``coupling``."""

@@ -7,40 +7,13 @@ the amplitude spectrum of a simulated acceleration (:func:`jgear.dynamics.simula
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 
 from ..errors import JGearError
+from ..plotting import pyplot
 from ._fit import FitResult
-from ._measured import _INDEX, MeasuredFRF, temporary_beside
+from ._measured import _INDEX, MeasuredFRF
 from ._support_frf import SupportParams, support_frf
-
-
-class Staged:
-    """Files written to temporary names and renamed into place together by :meth:`commit` (nothing partial is left
-    on failure: :meth:`discard` removes the temporaries)."""
-
-    def __init__(self):
-        self.pairs: list[tuple[Path, Path]] = []
-
-    def path(self, final: str | Path) -> Path:
-        final = Path(final)
-        tmp = temporary_beside(final)
-        self.pairs.append((tmp, final))
-        return tmp
-
-    def commit(self) -> None:
-        for tmp, final in self.pairs:
-            os.replace(tmp, final)
-        self.pairs = []
-
-    def discard(self) -> None:
-        for tmp, _ in self.pairs:
-            if tmp.exists():
-                tmp.unlink()
-        self.pairs = []
 
 
 def response_spectra(models: dict, duration: float, sample_rate: float, transient: float, channel: str) -> dict:
@@ -64,40 +37,17 @@ def response_spectra(models: dict, duration: float, sample_rate: float, transien
     return out
 
 
-def natural_frequencies(models: dict, rigid_tol: float = 1e-6) -> dict:
-    """{label: damped natural frequencies (Hz)} of each 6-DOF model linearised at its mean mesh stiffness: the
-    eigenvalues of [[0, I], [−M⁻¹K, −M⁻¹C]] from :func:`linear_matrices` (one compilation for all models), rigid
-    modes dropped as in :func:`jgear.dynamics.natural_frequencies`."""
-    import equinox as eqx
+def natural_frequencies(models: dict) -> dict:
+    """{label: damped natural frequencies (Hz, ascending)} of each model linearised at its mean mesh stiffness
+    (:func:`jgear.dynamics.natural_frequencies`, rigid modes dropped)."""
+    from ..dynamics import natural_frequencies as modes
 
-    from ._model_frf import linear_matrices
-
-    matrices = eqx.filter_jit(linear_matrices)
-    out = {}
-    for label, model in models.items():
-        m, c, k = (np.asarray(x) for x in matrices(model))
-        n = m.shape[0]
-        minv = np.linalg.inv(m)
-        a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ k, -minv @ c]])
-        lam = np.linalg.eigvals(a)
-        scale = np.max(np.abs(lam))
-        lam = lam[(lam.imag > rigid_tol * scale) & (np.abs(lam) > rigid_tol * scale)]
-        out[label] = np.sort(lam.imag) / (2 * np.pi)
-    return out
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return {label: np.asarray(modes(model).frequencies) for label, model in models.items()}
 
 
 def plot_frfs(path, measured: MeasuredFRF, before: SupportParams, after: SupportParams) -> None:
     """Magnitude and phase of every measured channel: measured, model before, model after."""
-    plt = _plt()
+    plt = pyplot()
     f = np.asarray(measured.frequency)
     chans = measured.channels
     a_m = np.asarray(measured.frf)
@@ -128,7 +78,7 @@ def plot_frfs(path, measured: MeasuredFRF, before: SupportParams, after: Support
 
 
 def plot_spectra(path, spectra: dict, mesh_frequency: float, channel: str) -> None:
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 4))
     for (label, (f, a, _)), style in zip(spectra.items(), ("--", "-")):
         ax.semilogy(f, np.maximum(a, 1e-12), style, lw=0.9, label=label)

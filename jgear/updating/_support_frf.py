@@ -1,6 +1,7 @@
-"""The 2-DOF support model of seed 000 and its acceleration FRF.
+"""The 2-DOF support model and its acceleration FRF, after *Dynamic Modeling and Analysis of Cylindrical Gears with
+Faults* (the cylindrical-gear fault study, docs/references.md).
 
-A member's shaft, two bearings and the housing (seed 000) is a mass m on two identical bearings in x and y:
+A member's shaft, two bearings and the housing (as in the study) is a mass m on two identical bearings in x and y:
 
     m ẍ + 2 (c_xx ẋ + c_xy ẏ + k_xx x + k_xy y) = f_x
     m ÿ + 2 (c_yx ẋ + c_yy ẏ + k_yx x + k_yy y) = f_y
@@ -13,7 +14,7 @@ steady state x = X e^{jωt}, the dynamic stiffness is D(ω) = −ω² m I + 2jω
              [2k_yx/ω² + 2jc_yx/ω,       m − 2jc_xx/ω − 2k_xx/ω²]]
     H = det B = (m − 2jc_xx/ω − 2k_xx/ω²)(m − 2jc_yy/ω − 2k_yy/ω²) − (2k_xy/ω² + 2jc_xy/ω)(2k_yx/ω² + 2jc_yx/ω)
 
-which is seed 000's printed form, entry for entry (the off-diagonal signs come from B_xy = −(2k_xy/ω² + 2jc_xy/ω)
+which is the study's printed form, entry for entry (the off-diagonal signs come from B_xy = −(2k_xy/ω² + 2jc_xy/ω)
 and the adjugate's minus sign). Its left-hand side [X, Y] must be read as the complex *acceleration* amplitudes, and
 the signs of the j terms hold for the e^{jωt} convention (with e^{−jωt} every j changes sign). The cross-coupled
 k_xy ≠ k_yx make A non-symmetric (no reciprocity), as for fluid-film bearings.
@@ -40,7 +41,7 @@ DIRECT = (True, False, False, True, True, False, False, True)
 
 class SupportParams(eqx.Module):
     """Per-bearing support of one member: stiffness K (2, 2) N/m, damping C (2, 2) N s/m, supported mass m (kg),
-    ``bearings`` identical bearings (2 in seed 000, static). Entry (i, j) is the force in i due to motion in j.
+    ``bearings`` identical bearings (2 in the study, static). Entry (i, j) is the force in i due to motion in j.
 
     Example: ``SupportParams.from_values(k_xx=5e7, k_yy=8e7, c_xx=200.0, c_yy=300.0, mass=5.0, k_xy=1e7)``.
     """
@@ -112,7 +113,7 @@ def dynamic_stiffness(params: SupportParams, frequency: Float[ArrayLike, " F"]) 
 
 def support_frf(params: SupportParams, frequency: Float[ArrayLike, " F"],
                 quantity: str = "acceleration") -> Complex[Array, "F 2 2"]:
-    """The FRF matrix of the support at frequencies f (Hz, > 0), seed 000's closed form (module docstring).
+    """The FRF matrix of the support at frequencies f (Hz, > 0), the study's closed form (module docstring).
 
     Entry (i, j) is the response in direction i to a force in direction j. ``quantity``: "acceleration" (m/s²/N,
     default), "velocity" (m/s/N) or "displacement" (m/N). Vectorised over f; differentiable in every parameter;
@@ -121,7 +122,7 @@ def support_frf(params: SupportParams, frequency: Float[ArrayLike, " F"],
     w = _omega(frequency)
     n = params.bearings
     k, c, m = params.stiffness, params.damping, params.mass
-    b = lambda i, j: n * k[i, j] / w**2 + n * 1j * c[i, j] / w  # noqa: E731
+    b = lambda i, j: n * k[i, j] / w**2 + n * 1j * c[i, j] / w
     bxx, byy = m - b(0, 0), m - b(1, 1)
     bxy, byx = b(0, 1), b(1, 0)
     h = bxx * byy - bxy * byx

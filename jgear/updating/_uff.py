@@ -8,6 +8,12 @@ jω and −ω². A type-58 record of function type 6 (coherence, γ²; the UFF f
 is a power spectral density) for the same directions weighs that channel (:mod:`._measured`). All channels must
 share one frequency axis (Hz, > 0). Units are taken as SI (m/s² per N).
 
+Every dataset must be complete: pyuff pairs the ``    -1`` delimiter lines and silently drops an unterminated last
+dataset (a truncated file), so the reader counts the delimited blocks and their type lines in the raw text itself
+and compares them with what pyuff read; a dataset without its closing delimiter, without a type line, with text
+outside any dataset or with fewer points than its header gives raises :class:`JGearError` naming the file and the
+dataset ("dataset 3, the last, is not terminated"). Coherence records are for every FRF channel or none.
+
 Writing (:func:`write_uff`) gives ASCII records with double-precision ordinates; the UFF ASCII abscissa is stored
 to 6 significant digits (format E13.5), so a read-back frequency can differ from the written one by 5e-6 relative.
 """
@@ -19,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import JGearError
-from ._measured import CHANNELS, MeasuredFRF, _assemble, _atomic, _check_coherence, _INDEX, check_axis
+from ._measured import CHANNELS, INDEX, MeasuredFRF, assemble, atomic_write, check_axis, check_coherence
 from ._support_frf import convert
 
 _DIRECTION = {1: 0, 2: 1}
@@ -48,6 +54,47 @@ def _channel(src, k, rec) -> tuple[str, float]:
     return ch, float(np.sign(out[0]) * np.sign(out[1]))
 
 
+def _is_delimiter(line: bytes) -> bool:
+    """A dataset delimiter: the line ``    -1`` (I6), possibly padded with blanks."""
+    return line.strip() == b"-1"
+
+
+def dataset_blocks(src: str, raw: bytes) -> list[int]:
+    """The dataset type of every delimited block of a UFF file's raw bytes, in order; raises :class:`JGearError`
+    for an unterminated block, a block without a type line and text outside any block. A text with no delimiter at
+    all gives [] (the caller says it holds no dataset)."""
+    lines = raw.splitlines()
+    starts, types, inside = [], [], False
+    for n, line in enumerate(lines):
+        if _is_delimiter(line):
+            inside = not inside
+            if inside:
+                starts.append(n)
+            continue
+        if not inside and line.strip():
+            if not starts:
+                if any(_is_delimiter(x) for x in lines[n + 1:]):
+                    raise JGearError(f"{src}: line {n + 1} lies before the first dataset (UFF datasets open with a "
+                                     f"'    -1' line)")
+                return []
+            raise JGearError(f"{src}: line {n + 1} lies outside any dataset, after dataset {len(starts)} (a "
+                             f"damaged or incomplete file?)")
+    total = len(starts)
+    if inside:
+        raise JGearError(f"{src}: dataset {total}, the last (from line {starts[-1] + 1}), is not terminated (no "
+                         f"closing '    -1' line): the file is truncated")
+    for k, start in enumerate(starts):
+        head = lines[start + 1]
+        try:
+            if _is_delimiter(head):
+                raise ValueError("empty dataset")
+            types.append(int(head[:6]))
+        except ValueError:
+            raise JGearError(f"{src}: dataset {k + 1} of {total} (line {start + 1}) has no dataset type on its "
+                             f"first line") from None
+    return types
+
+
 def read_uff(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     """Read the support FRFs (and coherences) of a UFF file (module docstring); ``min_points``: the fewest
     frequencies accepted (the number of parameters to fit)."""
@@ -55,12 +102,19 @@ def read_uff(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     src = str(path)
     if not path.is_file():
         raise JGearError(f"{src}: cannot read the FRF file (no such file)")
+    try:
+        blocks = dataset_blocks(src, path.read_bytes())
+    except OSError as e:
+        raise JGearError(f"{src}: cannot read the FRF file ({e.strerror or e})") from None
     pyuff = _pyuff()
     try:
         uff = pyuff.UFF(str(path))
-        types = [int(t) for t in uff.get_set_types()]
+        types = [int(t) for t in uff.get_set_types()] if blocks else []
     except Exception as e:  # pyuff raises bare Exceptions on malformed files
         raise JGearError(f"{src}: not a readable Universal File Format file ({e})") from None
+    if types != blocks:
+        raise JGearError(f"{src}: holds {len(blocks)} datasets (types {', '.join(map(str, blocks))}), pyuff read "
+                         f"{len(types)} (types {', '.join(map(str, types)) or 'none'}): a damaged file?")
     if 58 not in types:
         found = ", ".join(str(t) for t in sorted(set(types))) or "none"
         raise JGearError(f"{src}: no type-58 record (function at nodal DOF, the UFF FRF dataset); the file holds "
@@ -70,9 +124,17 @@ def read_uff(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     except Exception as e:
         raise JGearError(f"{src}: cannot read its UFF records ({e})") from None
     sets = [sets] if isinstance(sets, dict) else list(sets)
+    if [int(rec.get("type", 0)) for rec in sets] != blocks:
+        raise JGearError(f"{src}: holds {len(blocks)} datasets, pyuff returned {len(sets)} records: a damaged file?")
     frf, coh, axes = {}, {}, {}
     for k, rec in enumerate(sets):
-        if int(rec.get("type", 0)) != 58 or int(rec.get("func_type", -1)) not in (_FRF, _COHERENCE):
+        if int(rec.get("type", 0)) != 58:
+            continue
+        n_pts, got = rec.get("num_pts"), np.size(rec.get("x"))
+        if n_pts is not None and int(n_pts) != got:
+            raise JGearError(f"{src}: dataset {k + 1} of {len(sets)} (type 58) holds {got} points, its header "
+                             f"gives {int(n_pts)}: an incomplete dataset")
+        if int(rec.get("func_type", -1)) not in (_FRF, _COHERENCE):
             continue
         ch, sign = _channel(src, k, rec)
         kind = int(rec["func_type"])
@@ -104,6 +166,10 @@ def read_uff(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     for ch in coh:
         if ch not in frf:
             raise JGearError(f"{src}: a coherence record for channel {ch} without its FRF record")
+    if coh and len(coh) != len(frf):
+        lost = [ch for ch in CHANNELS if ch in frf and ch not in coh]
+        raise JGearError(f"{src}: coherence records for {', '.join(ch for ch in CHANNELS if ch in coh)} but none for "
+                         f"{', '.join(lost)}: give one for every FRF channel or none (a truncated file?)")
     (label0, ch0), f = next(iter(axes.items()))
     for (label, ch), x in axes.items():
         if x.shape != f.shape or not np.allclose(x, f, rtol=1e-6, atol=0.0):
@@ -114,11 +180,11 @@ def read_uff(path: str | Path, min_points: int = 8) -> MeasuredFRF:
     a = np.zeros((f.size, 2, 2), complex)
     g = np.full((f.size, 2, 2), np.nan)
     for ch, (_, data) in frf.items():
-        a[:, _INDEX[ch][0], _INDEX[ch][1]] = data
+        a[:, INDEX[ch][0], INDEX[ch][1]] = data
     for ch, (_, data) in coh.items():
-        g[:, _INDEX[ch][0], _INDEX[ch][1]] = _check_coherence(src, ch, data)
+        g[:, INDEX[ch][0], INDEX[ch][1]] = check_coherence(src, ch, data)
     chans = [ch for ch in CHANNELS if ch in frf]
-    return _assemble(src, f, a, g if coh else None, chans, min_points)
+    return assemble(src, f, a, g if coh else None, chans, min_points)
 
 
 def write_uff(path: str | Path, measured: MeasuredFRF, node: int = 1, name: str = "support") -> None:
@@ -130,7 +196,7 @@ def write_uff(path: str | Path, measured: MeasuredFRF, node: int = 1, name: str 
     g = None if measured.coherence is None else np.asarray(measured.coherence)
     records = []
     for ch in measured.channels:
-        i, j = _INDEX[ch]
+        i, j = INDEX[ch]
         common = dict(binary=0, rsp_node=node, rsp_dir=i + 1, ref_node=node, ref_dir=j + 1, rsp_ent_name=name,
                       ref_ent_name=name, x=f, abscissa_spacing=0, abscissa_spec_data_type=18)
         records.append(pyuff.prepare_58(func_type=_FRF, id1=f"accelerance {ch}", data=a[:, i, j].astype(complex),
@@ -143,4 +209,4 @@ def write_uff(path: str | Path, measured: MeasuredFRF, node: int = 1, name: str 
         tmp.unlink()
         pyuff.UFF(str(tmp)).write_sets(records, mode="add")
 
-    _atomic(path, write)
+    atomic_write(path, write)

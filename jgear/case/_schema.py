@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +26,14 @@ _PAIR_OPTIONAL = {
     "inertia": None,
     "slices": None,  # transverse slices across the face (jgear.cli.build_mesh: 1 for spur, 20 for helical)
 }
+# The keys every table may hold (defaults applied where they are read). An unknown key is an error naming it and
+# the known ones: a misspelled optional key would otherwise silently keep its default.
+_SUPPORT_KEYS = ("stiffness", "damping")
+_OPERATING_KEYS = ("pinion_speed_rpm", "pinion_torque", "mesh_damping_ratio", "friction_coefficient", "half_backlash")
+_RECORD_KEYS = ("file", "sample_rate", "channel")
 _SECTIONS = ("pair", "support", "operating", "fault", "record")
+# the largest tooth number the potential-energy and lumped models are meant for (a rack-like wheel beyond it)
+MAX_TEETH = 1000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,6 +47,21 @@ class Case:
     faults: list[dict[str, Any]]
     record: dict[str, Any] | None
     source: str
+
+
+def check_keys(table: dict, known, where: str) -> None:
+    """Raise :class:`CaseError` naming the first key of ``table`` not in ``known`` (with the closest known one)."""
+    import difflib
+
+    known = tuple(known)
+    for key in table:
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            if key in _SECTIONS:  # TOML put a top-level key below the table before it
+                hint = (f"a {'[[fault]] array of tables' if key == 'fault' else f'[{key}] table'} "
+                        "goes at the top level; ")
+            raise CaseError(f"{where}.{key}: unknown key ({hint}known: {', '.join(known)})")
 
 
 def _number(table: dict, key: str, where: str) -> float:
@@ -68,9 +89,7 @@ def pair_from_table(table: dict[str, Any], where: str = "pair") -> GearPair:
     for key in _PAIR_REQUIRED:
         if key not in table:
             raise CaseError(f"{where}.{key}: missing key (required: {', '.join(_PAIR_REQUIRED)})")
-    for key in table:
-        if key not in _PAIR_REQUIRED and key not in _PAIR_OPTIONAL:
-            warnings.warn(f"{where}.{key}: unknown key, ignored", UserWarning, stacklevel=2)
+    check_keys(table, (*_PAIR_REQUIRED, *_PAIR_OPTIONAL), where)
     t = {**_PAIR_OPTIONAL, **table}
     teeth = t["teeth"]
     if not isinstance(teeth, list) or len(teeth) != 2:
@@ -80,6 +99,9 @@ def pair_from_table(table: dict[str, Any], where: str = "pair") -> GearPair:
             raise CaseError(f"{where}.teeth: tooth numbers must be integers, got {z!r}")
         if z <= 0:
             raise CaseError(f"{where}.teeth: tooth numbers must be > 0, got {z!r}")
+        if z > MAX_TEETH:
+            raise CaseError(f"{where}.teeth: tooth numbers must be <= {MAX_TEETH} (the models are built for "
+                            f"cylindrical gears, not racks), got {z!r}")
     for key in ("module", "face_width", "young"):
         if _number(t, key, where) <= 0:
             raise CaseError(f"{where}.{key}: must be > 0, got {t[key]!r}")
@@ -105,10 +127,11 @@ def pair_from_table(table: dict[str, Any], where: str = "pair") -> GearPair:
     )
 
 
-def _table(doc: dict, key: str) -> dict:
+def _table(doc: dict, key: str, known) -> dict:
     v = doc.get(key, {})
     if not isinstance(v, dict):
         raise CaseError(f"{key}: expected a table [{key}]")
+    check_keys(v, known, key)
     for k, x in v.items():
         if isinstance(x, (int, float)) and not isinstance(x, bool) and not math.isfinite(x):
             raise CaseError(f"{key}.{k}: must be finite, got {x!r}")
@@ -130,17 +153,23 @@ def load_case(path: str | Path) -> Case:
         raise CaseError(f"{path}: missing table [pair]")
     for key in doc:
         if key not in _SECTIONS:
-            warnings.warn(f"{key}: unknown section, ignored", UserWarning, stacklevel=2)
+            import difflib
+
+            close = difflib.get_close_matches(key, _SECTIONS, n=1)
+            hint = f"did you mean [{close[0]}]? " if close else ""
+            raise CaseError(f"{key}: unknown table or key at the top level of {path.name} ({hint}known: "
+                            f"{', '.join(_SECTIONS)})")
     pair = pair_from_table(doc["pair"])
     faults = doc.get("fault", [])
     if not isinstance(faults, list) or not all(isinstance(f, dict) for f in faults):
-        raise CaseError("fault: expected an array of tables [[fault]]")
+        raise CaseError("fault: expected an array of tables [[fault]] (double brackets), one per fault")
     record = doc.get("record")
-    if record is not None and not isinstance(record, dict):
-        raise CaseError("record: expected a table [record]")
-    return Case(pair, doc["pair"], _table(doc, "support"), _table(doc, "operating"), faults, record, str(path))
+    if record is not None:
+        record = _table(doc, "record", _RECORD_KEYS)
+    return Case(pair, doc["pair"], _table(doc, "support", _SUPPORT_KEYS), _table(doc, "operating", _OPERATING_KEYS),
+                faults, record, str(path))
 
 
 def example_case_path() -> Path:
-    """The built-in example case (seed 000's 23/84 spur pair)."""
+    """The built-in example case (the 23/84 spur pair of the cylindrical-gear fault study)."""
     return Path(__file__).resolve().parent.parent / "data" / "example.toml"

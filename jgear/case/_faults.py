@@ -4,16 +4,19 @@ Every table has ``kind`` and ``member``; ``tooth`` where the fault sits on one t
 point k pitches after t = 0); the other keys are SI (angles ``_deg``). Unknown kinds, members or keys, missing
 keys, negative severities and out-of-bounds sizes raise :class:`CaseError` naming ``fault[i].key`` and the bound.
 
-| kind | keys (defaults) |
-|---|---|
-| crack | tooth, depth, angle_deg (45), crack_width (face), front_exponent (0), start_height (0: the root) |
-| pitting | tooth, shape ("rectangular"): position, length, width, depth, face_position (mid-face); "ellipsoid": the same plus angle_deg (0); "irregular": lower, upper (polynomial coefficients, m), depth, u_start, u_end |
-| profile_error | tooth (all), shape ("tip"), source ("amplitude"): amplitude; "tool": components; "machine": support_shift, table_twist, radius (pitch radius) |
-| thermal_error | bulk_rise, flash_rise (0), reference (0), expansion (11.5e-6) |
-| tip_relief | amount, length, exponent (1), tooth (all) |
-| eccentricity | amplitude, phase_deg (0) |
-| spacing_error | deviations (one per tooth) |
-| mesh_harmonic | amplitude, phase_deg (0), order (1) |
+Kinds and their keys (defaults):
+
+- crack: tooth, depth, angle_deg (45), crack_width (face), front_exponent (0), start_height (0: the root),
+  mouth_radius (the fillet's 30° tangent point)
+- pitting: tooth, shape ("rectangular"): position, length, width, depth, face_position (mid-face); "ellipsoid": the
+  same plus angle_deg (0); "irregular": lower, upper (polynomial coefficients, m), depth, u_start, u_end
+- profile_error: tooth (all), shape ("tip"), source ("amplitude"): amplitude; "tool": components; "machine":
+  support_shift, table_twist, radius (pitch radius)
+- thermal_error: bulk_rise, flash_rise (0), reference (0), expansion (11.5e-6)
+- tip_relief: amount, length, exponent (1), tooth (all)
+- eccentricity: amplitude, phase_deg (0)
+- spacing_error: deviations (one per tooth)
+- mesh_harmonic: amplitude, phase_deg (0), order (1)
 """
 
 from __future__ import annotations
@@ -25,7 +28,10 @@ from ..errors import CaseError
 from ..geometry import GearPair
 
 _KEYS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
-    "crack": (("tooth", "depth"), {"angle_deg": 45.0, "crack_width": None, "front_exponent": 0.0, "start_height": 0.0}),
+    "crack": (
+        ("tooth", "depth"),
+        {"angle_deg": 45.0, "crack_width": None, "front_exponent": 0.0, "start_height": 0.0, "mouth_radius": None},
+    ),
     "pitting": (
         ("tooth",),
         {"shape": "rectangular", "position": None, "length": None, "width": None, "depth": None,
@@ -52,7 +58,8 @@ def _num(t: dict, key: str, where: str, allow_list: bool = False):
     vals = v if (allow_list and isinstance(v, list)) else [v]
     for x in vals:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            raise CaseError(f"{where}.{key}: expected a finite number{' or a list of numbers' if allow_list else ''}, got {v!r}")
+            raise CaseError(f"{where}.{key}: expected a finite number{' or a list of numbers' if allow_list else ''}, "
+                            f"got {v!r}")
     return [float(x) for x in v] if isinstance(v, list) else float(v)
 
 
@@ -67,6 +74,33 @@ def _tooth(t: dict, where: str, teeth: int, required: bool):
     if not 0 <= v < teeth:
         raise CaseError(f"{where}.tooth: must lie in [0, {teeth - 1}], got {v}")
     return v
+
+
+def _mouth_height(pair: GearPair, member: int, radius: float, where: str) -> float:
+    """``mouth_radius`` of a crack → the ``start_height`` of :class:`~jgear.faults.RootCrack`.
+
+    The crack mouth lies on the loaded flank at that radius (key absent: the fillet point whose tangent makes 30°
+    with the centre line, ISO 6336's critical section). The potential-energy tooth has no fillet (its beam runs from
+    the root circle up the involute, extended down to the root circle or joined to it by a straight segment), so a
+    mouth on the fillet — below the radius where the generated involute begins, which the 30° point always is — is
+    the beam's root crack (start height 0, the default), and a mouth on the involute starts at the height of that
+    point above the root circle along the centre line. The finite-element reference (:mod:`jgear.fe`) uses the true
+    mouth position.
+    """
+    import numpy as np
+
+    from ..faults import ToothGeometry
+    from ..geometry import fillet_profile
+
+    geom = ToothGeometry.of(pair, member)
+    rf, ra = float(geom.root_radius), float(geom.tip_radius)
+    if not rf <= radius < ra:
+        raise CaseError(f"{where}.mouth_radius: must lie in [root radius {rf:.6g}, tip radius {ra:.6g}) m, "
+                        f"got {radius:g}")
+    fx, fy = fillet_profile(pair, member, 2)
+    if radius <= float(np.hypot(fx[-1], fy[-1])):
+        return 0.0
+    return float(geom.height(geom.alpha_at_radius(radius)))
 
 
 def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
@@ -85,7 +119,8 @@ def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
     required, optional = _KEYS[kind]
     for key in table:
         if key not in ("kind", "member") + required + tuple(optional):
-            raise CaseError(f"{where}.{key}: unknown key for kind {kind!r} (known: {', '.join(required + tuple(optional))})")
+            raise CaseError(f"{where}.{key}: unknown key for kind {kind!r} "
+                            f"(known: {', '.join(required + tuple(optional))})")
     for key in required:
         if key not in table:
             raise CaseError(f"{where}.{key}: missing key (required for kind {kind!r})")
@@ -93,12 +128,17 @@ def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
     m = F.member_index(member, f"{where}.member")
     z = pair.teeth[m]
     tooth = _tooth(t, where, z, required="tooth" in required)
-    num = lambda key, **kw: _num(t, key, where, **kw)  # noqa: E731
+    num = lambda key, **kw: _num(t, key, where, **kw)
     try:
         if kind == "crack":
             width = None if t["crack_width"] is None else num("crack_width")
-            return F.RootCrack(member, tooth, num("depth"), math.radians(num("angle_deg")), width, num("front_exponent"),
-                               num("start_height"))
+            start = num("start_height")
+            if t["mouth_radius"] is not None:
+                if "start_height" in table:
+                    raise CaseError(f"{where}.mouth_radius: give either mouth_radius or start_height, not both")
+                start = _mouth_height(pair, m, num("mouth_radius"), where)
+            return F.RootCrack(member, tooth, num("depth"), math.radians(num("angle_deg")), width,
+                               num("front_exponent"), start)
         if kind == "pitting":
             shape = t["shape"]
             face = float(pair.face_width) / 2 if t["face_position"] is None else num("face_position")
@@ -144,7 +184,8 @@ def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
         if kind == "spacing_error":
             dev = num("deviations", allow_list=True)
             if not isinstance(dev, list) or len(dev) != z:
-                raise CaseError(f"{where}.deviations: expected one value per {member} tooth ({z}), got {t['deviations']!r}")
+                raise CaseError(f"{where}.deviations: expected one value per {member} tooth ({z}), "
+                                f"got {t['deviations']!r}")
             return F.spacing_errors(member, dev)
         order = t["order"]
         if isinstance(order, bool) or not isinstance(order, int) or order < 1:

@@ -8,7 +8,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 # Rows L*, M*, P*, Q*; columns A, B, C, D, E, F of X*(h, θ_f) = A/θ_f² + B h² + C h/θ_f + D/θ_f + E h + F.
-# Sainsot et al. (2004), as transcribed identically by four public codes (../shared/reference/formulas.md §1.2);
+# Sainsot et al. (2004), as transcribed identically by four public codes;
 # D_Q = +7.8297e-3 (one manual prints a minus sign; every code, including that manual's own, uses +).
 SAINSOT_COEFFS = np.array(
     [
@@ -54,8 +54,9 @@ class SainsotFoundation(AbstractFoundation):
 
     δ_f = F cos²α₁/(E L) [L* (u_f/S_f)² + M* (u_f/S_f) + P* (1 + Q* tan²α₁)],  S_f = 2 r_f θ_f.
 
-    Seed 001 prints the bracket as "P*(u_f/S_f) + Q* tan²α"; that is a transcription slip (dimensionally the
-    published form is P*(1 + Q* tan²α₁), as every implementation has it); jgear uses the published form.
+    The pitted-helical-gear paper prints the bracket as "P*(u_f/S_f) + Q* tan²α"; that is a transcription slip
+    (dimensionally the published form is P*(1 + Q* tan²α₁), as every implementation has it); jgear uses the
+    published form.
     """
 
     def compliance(self, alpha1, alpha2, base_radius, root_radius, root_angle, bore_radius, young, width):
