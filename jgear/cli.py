@@ -339,7 +339,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _require_extra(extra: str, *modules: str) -> None:
+    """One line naming the extra to install when an optional dependency of a command is missing."""
+    import importlib.util
+
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise JGearError(f"this command needs {', '.join(missing)}: pip install 'jgear[{extra}]'")
+
+
 def cmd_sweep(args) -> int:
+    _require_extra("sweep", "xarray", "zarr", "dask", "tqdm", *(("h5netcdf", "h5py") if args.netcdf else ()))
     from .sweep import export_netcdf, load_sweep, run_sweep
 
     outputs = _outputs(args, **{"--netcdf": args.netcdf})

@@ -205,3 +205,13 @@ def test_outputs_of_long_commands_are_checked_before_the_work(tmp_path, capsys, 
          "would overwrite --out")
     assert time.perf_counter() - t0 < 30.0  # no model was built
     _nothing_written(tmp_path, "case.toml", "taken")
+
+
+def test_a_missing_optional_extra_is_named(tmp_path, capsys, monkeypatch):
+    """Without the `sweep` extra, `jgear sweep` says which extra to install (one line, exit 2), not a traceback."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "xarray" else real(name, *a))
+    _bad(capsys, ["sweep", tmp_path / "s.toml", "--out", tmp_path / "db.zarr"], "xarray", "pip install 'jgear[sweep]'")
+    _nothing_written(tmp_path)

@@ -36,8 +36,8 @@ _FRF, _COHERENCE = 4, 6
 def _pyuff():
     try:
         import pyuff
-    except ImportError:  # pragma: no cover - a core dependency
-        raise JGearError("reading UFF files needs pyuff (pip install pyuff)") from None
+    except ImportError:  # the optional extra `uff`
+        raise JGearError("UFF files need pyuff: pip install 'jgear[uff]' (or give the FRFs as CSV)") from None
     return pyuff
 
 
