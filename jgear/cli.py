@@ -244,7 +244,10 @@ def cmd_demo(args) -> int:
 
     if not args.record_duration > 0:
         raise JGearError(f"--record-duration: must be > 0, got {args.record_duration:g}")
-    run_demo(Path(args.out), record_duration=args.record_duration)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise JGearError(f"--out: {out} is a file; the demo writes its figures and tables into a folder")
+    run_demo(out, record_duration=args.record_duration)
     return 0
 
 
@@ -253,11 +256,14 @@ def cmd_compliance(args) -> int:
     from .case._compliance import compliance_table
     from .io import write_csv
 
+    outputs = _outputs(args, **{"--out": args.out})
     case = load_case(args.case)
     cols = compliance_table(case, args.member, args.tooth, args.positions)
     if not all(np.all(np.isfinite(v)) for v in cols.values()):
         raise JGearError(f"{args.case}: the compliance computation gave non-finite values; nothing written")
-    write_csv(args.out, cols, comment=f"single-tooth compliance, {args.member}, m/N along the line of action")
+    with outputs:
+        write_csv(outputs.path("--out"), cols,
+                  comment=f"single-tooth compliance, {args.member}, m/N along the line of action")
     c = cols["tooth_compliance"]
     print(f"wrote {args.out}: {c.size} positions ({args.member}), tooth compliance {c.min():.4e} .. {c.max():.4e} m/N")
     return 0

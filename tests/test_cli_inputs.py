@@ -215,3 +215,12 @@ def test_a_missing_optional_extra_is_named(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "xarray" else real(name, *a))
     _bad(capsys, ["sweep", tmp_path / "s.toml", "--out", tmp_path / "db.zarr"], "xarray", "pip install 'jgear[sweep]'")
     _nothing_written(tmp_path)
+
+
+def test_compliance_and_demo_outputs_are_checked_first(tmp_path, capsys):
+    case = _case(tmp_path)
+    (tmp_path / "adir").mkdir()
+    _bad(capsys, ["compliance", case, "--member", "pinion", "--out", tmp_path / "adir"], "--out", "is a folder")
+    (tmp_path / "afile").write_text("x")
+    _bad(capsys, ["demo", "--out", tmp_path / "afile"], "--out", "is a file")
+    _nothing_written(tmp_path, "case.toml", "adir", "afile")
