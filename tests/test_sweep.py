@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -248,3 +249,19 @@ def test_sweep_prints_no_warnings_and_stores_shaft_names_as_zarr_v3_strings(tmp_
         assert xr.open_dataset(nc, engine="h5netcdf")["shaft"].values.tolist() == ["pinion", "gear"]
     assert "Warning" not in captured.err and "warn" not in captured.err.lower(), captured.err
     assert json.loads((out / "shaft" / "zarr.json").read_text())["data_type"] == "string"
+
+
+def test_a_failed_store_creation_leaves_nothing_behind(tmp_path, monkeypatch):
+    """The store is built under a temporary name and renamed; an error while writing it removes the partial folder."""
+    import jgear.sweep._store as store
+
+    def broken(template, tmp):
+        Path(tmp).mkdir()
+        (Path(tmp) / "zarr.json").write_text("{}")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(store, "_template", lambda runner: None)
+    monkeypatch.setattr(store, "_write_template", broken)
+    with pytest.raises(OSError):
+        store.open_or_create(tmp_path / "db.zarr", runner=None)
+    assert list(tmp_path.iterdir()) == []

@@ -115,8 +115,12 @@ def open_or_create(path: str | Path, runner: BatchRunner) -> np.ndarray:
         return np.flatnonzero(done != 1)
     tmp = path.with_name(path.name + f".partial-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
-    _write_template(_template(runner), tmp)
-    os.replace(tmp, path)
+    try:
+        _write_template(_template(runner), tmp)
+        os.replace(tmp, path)
+    except BaseException:  # nothing left behind: the store appears whole or not at all
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     return np.arange(runner.cases["kind"].size)
 
 
