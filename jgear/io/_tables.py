@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from ._outputs import temporary_beside
+from ._outputs import atomic_write
 
 
 def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[str, str] | None = None,
@@ -17,7 +16,6 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[st
     ``comment``: text written above the header, each of its lines as a ``# `` line (jgear's CSV readers skip lines
     that start with ``#``). The file gets the permissions of the file it replaces, else those the umask gives a new
     file (not mkstemp's 0600)."""
-    path = Path(path)
     lines = [] if comment is None else str(comment).splitlines() or [""]
     formats = formats or {}
     arrays = {k: np.asarray(v) for k, v in columns.items()}
@@ -29,15 +27,11 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[st
             raise ValueError(f"column {k!r} holds non-finite values; nothing written")
     fmt = [formats.get(k, "%.10g") for k in arrays]
     data = np.column_stack(list(arrays.values()))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = temporary_beside(path)  # the mode of the file it replaces, or the umask's
-    try:
+
+    def write(tmp: Path) -> None:
         with open(tmp, "w") as fh:
             for line in lines:
                 fh.write(f"# {line}".rstrip() + "\n")
             np.savetxt(fh, data, delimiter=",", header=",".join(arrays), comments="", fmt=fmt)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+    atomic_write(path, write)  # the mode of the file it replaces, or the umask's; nothing left on failure
