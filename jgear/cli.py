@@ -231,9 +231,17 @@ def _check_record_options(args, fm: float) -> None:
 def cmd_diagnose(args) -> int:
     """Find the cause behind a measured record: write the discovery report (JSON) and, with --report, a Markdown
     report with its two PNG figures next to it; all or nothing."""
+    from .case import load_case
     from .discovery import diagnose_files
     from .discovery._report import summary_line
 
+    case = load_case(args.case)
+    if case.is_train or case.baseline is not None:  # against a healthy baseline record: the train diagnosis
+        from .discovery._train_files import diagnose_train_files, summary
+
+        report = diagnose_train_files(args.case, args.out, args.report)
+        print(f"wrote {args.out}: {summary(report)}" + (f"; report {args.report}" if args.report else ""))
+        return 0
     diagnosis = diagnose_files(args.case, args.out, args.report)
     print(f"wrote {args.out}: {summary_line(diagnosis)}" + (f"; report {args.report}" if args.report else ""))
     return 0

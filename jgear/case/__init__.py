@@ -10,7 +10,15 @@ from ._assemble import support_matrices as support_matrices
 from ._faults import KINDS as FAULT_KINDS
 from ._faults import fault_from_table as fault_from_table
 from ._faults import faults_from_case as faults_from_case
+from ._schema import OPERATING_ALIASES as OPERATING_ALIASES
 from ._schema import Case as Case
+from ._schema import RecordKeys as RecordKeys
+from ._schema import TachometerKeys as TachometerKeys
+from ._schema import check_record_table as check_record_table
 from ._schema import example_case_path as example_case_path
 from ._schema import load_case as load_case
+from ._schema import nominal_input_speed_hz as nominal_input_speed_hz
+from ._schema import nominal_shaft_speeds_hz as nominal_shaft_speeds_hz
 from ._schema import pair_from_table as pair_from_table
+from ._schema import shaft_names as shaft_names
+from ._train import build_train as build_train

@@ -16,6 +16,9 @@ from ._four_inertia import four_inertia_drive as four_inertia_drive
 from ._helical_housing import HelicalHousingSystem as HelicalHousingSystem
 from ._helical_housing import helical_example_pair as helical_example_pair
 from ._helical_housing import helical_example_system as helical_example_system
+from ._lateral_train import Housing as Housing
+from ._lateral_train import LateralTorsionalTrain as LateralTorsionalTrain
+from ._lateral_train import default_shaft_names as default_shaft_names
 from ._linear import Modes as Modes
 from ._linear import linearised as linearised
 from ._linear import natural_frequencies as natural_frequencies

@@ -54,6 +54,18 @@ class MeshStage(eqx.Module):
         self.teeth = int(teeth)
 
 
+def stages_at_mean_stiffness(stages, stiffness=None) -> tuple[MeshStage, ...]:
+    """Every stage at constant stiffness (default: its mean; or a number / one per stage, N/m), no gear errors."""
+    ks = ([None] * len(stages) if stiffness is None
+          else list(jnp.broadcast_to(jnp.asarray(stiffness, float), (len(stages),))))
+    out = []
+    for s, k in zip(stages, ks):
+        k = s.mesh.mean_stiffness() if k is None else k
+        mesh = MeshInterface(ConstantStiffness(k), s.mesh.ratio, s.mesh.half_backlash)
+        out.append(eqx.tree_at(lambda st: st.mesh, s, mesh))
+    return tuple(out)
+
+
 def _speed_ratios(n: int, shafts, stages) -> tuple[float, ...]:
     """Nominal speed of every inertia relative to inertia 0, propagated along shafts (equal speed) and meshes
     (Ω_j = Ω_i / ratio); a loop with a contradiction or an unconnected inertia is an error."""
@@ -195,14 +207,7 @@ class TorsionalTrain(AbstractGearModel):
         return jnp.concatenate([q, jnp.zeros(n)])
 
     def at_mean_stiffness(self, stiffness=None):
-        ks = ([None] * len(self.stages) if stiffness is None
-              else list(jnp.broadcast_to(jnp.asarray(stiffness, float), (len(self.stages),))))
-        stages = []
-        for s, k in zip(self.stages, ks):
-            k = s.mesh.mean_stiffness() if k is None else k
-            mesh = MeshInterface(ConstantStiffness(k), s.mesh.ratio, s.mesh.half_backlash)
-            stages.append(eqx.tree_at(lambda st: st.mesh, s, mesh))
-        return eqx.tree_at(lambda m: m.stages, self, tuple(stages))
+        return eqx.tree_at(lambda m: m.stages, self, stages_at_mean_stiffness(self.stages, stiffness))
 
     def channels(self, t, y):
         n = self.inertia.shape[0]

@@ -33,6 +33,12 @@ from ._spectrum import band_pass as band_pass
 from ._spectrum import envelope as envelope
 from ._spectrum import envelope_spectrum as envelope_spectrum
 from ._spectrum import welch_psd as welch_psd
+from ._tachometer import check_pulses as check_pulses
+from ._tachometer import check_speed as check_speed
+from ._tachometer import detect_pulses as detect_pulses
+from ._tachometer import measured_speed_hz as measured_speed_hz
+from ._tachometer import tachometer_angle as tachometer_angle
+from ._tachometer import tachometer_pulses as tachometer_pulses
 from ._tsa import angle_from_tachometer as angle_from_tachometer
 from ._tsa import check_finite as check_finite
 from ._tsa import difference_signal as difference_signal
