@@ -49,4 +49,4 @@ def test_helical2_chipped_24t_against_helical1(tmp_path):
 def test_healthy_against_healthy_at_the_other_operating_point_names_nothing(tmp_path, config):
     r = _diagnose(tmp_path, config, f"{config} 1_30hz_Low_1", f"{config} 1_40hz_High_1", 1800.0)
     assert r["cause"] == "none" and r["findings"] == []
-    assert r["threshold"]["baseline_at_other_speed"]
+    assert r["threshold"]["baseline_at_other_operating_point"]

@@ -109,7 +109,8 @@ def train_markdown(report: dict, figure: str | None, title: str, tsa_figure: str
     if not report["findings"]:
         lines.append("| none | | | | | | | |")
     lines += ["", f"Threshold: held-out gain ≥ {report['threshold']['min_gain']:.2f}"
-              + (" (the baseline is at another speed)" if report["threshold"]["baseline_at_other_speed"] else ""), ""]
+              + (" (the baseline is at another operating point)"
+                 if report["threshold"]["baseline_at_other_operating_point"] else ""), ""]
     if report["unexplained"]:
         lines += ["Lines still ≥ 10 dB above the healthy prediction in both halves (not explained by any candidate):",
                   "", ", ".join(f"{u['shaft']} order {u['order']} (+{u['excess_db']:.0f} dB)"

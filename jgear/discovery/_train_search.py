@@ -27,12 +27,16 @@ from ._train_lines import GearSpec, ShaftLines, shaft_lines
 # null distribution of healthy-against-healthy comparisons of a real rig (PHM09: each healthy or faulty record's
 # second half against its first and back, 12 comparisons, best candidate's gain 0.003-0.057; docs/real_data.md).
 MIN_GAIN = 0.06
-# A baseline at another speed (the mean input speeds differ by more than OTHER_SPEED) cannot predict the healthy
-# rig's own sidebands as well: they move with the transfer path's resonances and with the load, which one power
+# A baseline at another operating point (the mean input speeds differ by more than OTHER_SPEED) cannot predict the
+# healthy rig's own sidebands as well: they move with the transfer path's resonances and with the load, which one power
 # ratio per shaft and channel does not represent. Healthy-against-healthy comparisons across operating points of a
 # real rig leave held-out gains of up to ~0.11 for the best candidate; a finding then needs MIN_GAIN_OTHER_SPEED.
 MIN_GAIN_OTHER_SPEED = 0.15
 OTHER_SPEED = 0.05
+# ... or whose mesh carriers are this much stronger or weaker (median over shafts and channels, dB): the carriers'
+# level is the mesh force (the load) through the transfer at that speed; a 2x amplitude change is another operating
+# point even at the same speed (the shared PHM09 records: ≤ 2.9 dB at the same operating point, ~10 dB across).
+OTHER_LEVEL_DB = 6.0
 UNEXPLAINED_DB = 10.0  # a line this far above the healthy prediction in both halves is reported as unexplained
 
 
@@ -152,7 +156,8 @@ def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, base
     say(f"order-tracked {len(shafts)} shafts; calibrated the transfer on the baseline")
     residual = {s: sl.halves.copy() for s, sl in shafts.items()}
     rec_speed, base_speed = next(iter(shafts.values())).speeds
-    other_speed = abs(rec_speed / base_speed - 1) > OTHER_SPEED
+    level_db = float(np.median(np.abs(10 * np.log10(np.concatenate([sl.gain for sl in shafts.values()])))))
+    other_speed = abs(rec_speed / base_speed - 1) > OTHER_SPEED or level_db > OTHER_LEVEL_DB
     threshold = max(settings.min_gain, MIN_GAIN_OTHER_SPEED if other_speed else 0.0)
     total = sum(_misfit(sl, residual[s]) for s, sl in shafts.items())
     findings, table, taken = [], [], set()
@@ -205,7 +210,8 @@ def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, base
                   unexplained=unexplained[:20],
                   calibration={s: {"transfer_power_ratio": sl.gain.tolist(), "orders_compared": int(sl.orders.size),
                                    "shaft_speed_hz": list(sl.speeds)} for s, sl in shafts.items()},
-                  threshold={"min_gain": threshold, "baseline_at_other_speed": bool(other_speed)})
+                  threshold={"min_gain": threshold, "baseline_at_other_operating_point": bool(other_speed),
+                             "speed_ratio": rec_speed / base_speed, "carrier_level_db": level_db})
     report["_shafts"] = shafts  # for figures; removed before writing
     report["_residual"] = residual
     return report
