@@ -137,6 +137,7 @@ def test_mean_mesh_forces_equal_the_torque_balance():
     np.testing.assert_allclose(model.mean_mesh_forces, expected, rtol=1e-14)
 
 
+@pytest.mark.slow  # 13-16 s: the end-to-end checks of the train; the default tier keeps the matrices and forces
 def test_one_stage_train_reproduces_the_six_dof_pair(pair_23_84):
     """One stage, no housing, the line of action along y: the 6-DOF BendingTorsionPair with the same tabulated
     (jumping) stiffness, gear eccentricity, cross-coupled supports and backlash, solved on the same jump-aligned grid.
@@ -175,6 +176,7 @@ def test_one_stage_train_reproduces_the_six_dof_pair(pair_23_84):
     assert np.ptp(np.asarray(a.channels["dynamic_mesh_force"])) > 0.1 * load
 
 
+@pytest.mark.slow  # 13-16 s: the end-to-end checks of the train; the default tier keeps the matrices and forces
 def test_jit_vmap_and_grad_wrt_a_bearing_stiffness():
     """The RMS housing acceleration of a short record: jit, vmap over the bearing stiffness = a loop, and its gradient
     with respect to the input bearing's stiffness = central finite differences."""
@@ -197,6 +199,7 @@ def test_jit_vmap_and_grad_wrt_a_bearing_stiffness():
     np.testing.assert_allclose(value_and_grad(kb)[1], fd, rtol=1e-5)
 
 
+@pytest.mark.slow  # 13-16 s: the end-to-end checks of the train; the default tier keeps the matrices and forces
 def test_build_train_from_gear_pairs():
     """Two stages of the design's example (32/96, 48/80: a reverted train), a crack on stage 2's pinion: steel-disc
     masses (ρπ(r² − r_i²)b, m(r² + r_i²)/2) with a note, the lines of action from the pressure angle and the layout,

@@ -128,6 +128,7 @@ _OUTPUT_GEAR_MISS = pytest.mark.xfail(strict=True, reason="an output-gear impuls
                                       "the output gear's own lines stay below the threshold")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [pytest.param(n, marks=_OUTPUT_GEAR_MISS) if n == "output_gear" else n
                                   for n in LOCAL_CASES])
 def test_local_fault_is_named(name):
@@ -145,6 +146,7 @@ def test_local_fault_is_named(name):
         assert min(d["fold_gains"]) > 0, _summary(report)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", LOCAL_CASES)
 def test_local_fault_only(name):
     """No other gear is named for a record whose only fault is that tooth."""
