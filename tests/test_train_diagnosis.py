@@ -174,3 +174,26 @@ def test_record_shorter_than_three_revolutions_of_the_slowest_shaft():
     ratios = dict(sorted(tt.RATIOS.items(), key=lambda kv: kv[1]))
     with pytest.raises(JGearError, match="revolution"):
         diagnose_train(GEARS, ratios, short, baseline())
+
+
+def test_an_event_of_a_slower_shaft_seen_on_a_faster_one_is_given_to_the_slower_gear():
+    """Output tooth 61 of 80 engages where input tooth 26 of 32 does (61·5/80 = 3.8125 input revolutions): the
+    input pinion's candidate there is the repetition of the output gear's event when the output gear explains its
+    own lines in both folds; an output candidate elsewhere, or one that fails a fold, changes nothing."""
+    import numpy as np
+
+    from jgear.discovery._modulation import local_damage_modulations
+    from jgear.discovery._train_search import _Candidate, _prefer_slower_shaft
+
+    crack = local_damage_modulations(1.7)[0]
+
+    def cand(gear, tooth, gain, folds):
+        return _Candidate(gear, crack, {"tooth": tooth}, np.zeros(1), np.zeros((2, 1, 1)), gain, folds)
+
+    fast = cand(0, 26, 0.07, (0.04, 0.03))
+    for slow, expected in ((cand(3, 61, 0.03, (0.015, 0.015)), 3), (cand(3, 40, 0.03, (0.015, 0.015)), 0),
+                           (cand(3, 61, 0.03, (0.03, -0.001)), 0)):
+        chosen = _prefer_slower_shaft(fast, {(0, crack.cause): fast, (3, crack.cause): slow}, GEARS, tt.RATIOS)
+        assert chosen.gear == expected
+        if expected == 3:
+            assert chosen.evidence_gain == fast.gain

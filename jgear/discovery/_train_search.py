@@ -64,6 +64,7 @@ class _Candidate:
     prediction: np.ndarray  # (2, C, n) held-out prediction of each half's family lines
     gain: float
     fold_gains: tuple[float, float]
+    evidence_gain: float | None = None  # where the change was seen on a faster shaft (its candidate's gain)
 
 
 def _evaluate(lines: ShaftLines, residual: np.ndarray, gear: int, spec: GearSpec, mod: AbstractModulation,
@@ -121,6 +122,30 @@ def _prefer_superset(best: _Candidate, per_gear: dict, shafts: dict, residual: d
     return best
 
 
+def _prefer_slower_shaft(best: _Candidate, per_gear: dict, gears, ratios: dict) -> _Candidate:
+    """A once-per-revolution event of a slower shaft's gear repeats at one angle of every faster shaft (one output
+    revolution is five input ones), so a faster gear's local-damage candidate can fit it. If a gear of a slower
+    shaft has the same cause at the tooth whose engagement falls on the faster candidate's (within half a pitch of
+    the faster gear) and explains its own shaft's lines in both folds, the event is the slower gear's: a fault of
+    the faster gear would repeat on the slower shaft only at orders it shares with the faster one, which its lines
+    leave out."""
+    tooth = best.hypothesis.get("tooth")
+    if tooth is None:
+        return best
+    fast = gears[best.gear]
+    r_fast = ratios[fast.shaft]
+    angle = 2 * np.pi * tooth / fast.teeth
+    for (i, cause), c in per_gear.items():
+        slow = gears[i]
+        if cause != best.modulation.cause or not ratios[slow.shaft] < r_fast * (1 - 1e-9):
+            continue
+        mapped = (2 * np.pi * c.hypothesis["tooth"] / slow.teeth * r_fast / ratios[slow.shaft]) % (2 * np.pi)
+        off = abs((mapped - angle + np.pi) % (2 * np.pi) - np.pi)
+        if off < np.pi / fast.teeth and min(c.fold_gains) > 0:
+            return dataclasses.replace(c, evidence_gain=best.gain)
+    return best
+
+
 def _misfit(lines: ShaftLines, residual: np.ndarray) -> float:
     return float((np.abs(residual) ** 2 / lines.variance[None]).sum())
 
@@ -132,7 +157,8 @@ def _describe(c: _Candidate, spec: GearSpec) -> dict:
         cause = "tooth_breakage"
     return {"cause": cause, "stage": spec.stage, "member": spec.member, "teeth": spec.teeth, "shaft": spec.shaft,
             "tooth": c.hypothesis.get("tooth"), "parameters": params, "gain": c.gain,
-            "fold_gains": list(c.fold_gains)}
+            "fold_gains": list(c.fold_gains),
+            **({"seen_on_faster_shaft_gain": c.evidence_gain} if c.evidence_gain is not None else {})}
 
 
 def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, baseline,
@@ -180,9 +206,11 @@ def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, base
                 best = c
         if best is not None:
             best = _prefer_superset(best, per_gear, shafts, residual, gears, total)
+            best = _prefer_slower_shaft(best, per_gear, gears, ratios)
         if round_ == 0:
             table = sorted((_describe(c, gears[c.gear]) for c in per_gear.values()), key=lambda d: -d["gain"])
-        if best is None or best.gain < threshold or min(best.fold_gains) <= 0:
+        evidence = 0.0 if best is None else max(best.gain, best.evidence_gain or 0.0)
+        if best is None or evidence < threshold or min(best.fold_gains) <= 0:
             break
         spec = gears[best.gear]
         sl = shafts[spec.shaft]
