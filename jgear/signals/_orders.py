@@ -18,7 +18,6 @@ from jaxtyping import Float
 from ..errors import JGearError
 from ._tsa import sinc_interpolate
 
-
 _interpolate_channels = jax.jit(jax.vmap(sinc_interpolate, in_axes=(0, None)))
 
 
