@@ -190,6 +190,7 @@ def test_recovery_from_10x_off_guesses(truth):
         assert np.all(np.asarray(result.lower) < result.values) and np.all(result.values < np.asarray(result.upper))
 
 
+@pytest.mark.slow  # 50 fits (1.5-3 min): the statistical coverage check runs in the slow tier
 def test_interval_coverage_in_50_seeded_trials():
     """50 trials, each with its own random support in the required range and noise, and a 10× off guess: every
     trial within the tolerances, and each parameter's 95 % interval holds the truth in ≥ 90 % of the trials.
