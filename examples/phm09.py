@@ -28,7 +28,8 @@ def pairs(data: Path):
     ops = {"30hz_Low_1": 1800.0, "40hz_High_1": 2400.0}
     for config, faulty in (("spur", "spur 3"), ("helical", "helical 2")):
         for op, rpm in ops.items():
-            yield f"{faulty} {op} vs {config} 1", config, data / f"{faulty}_{op}.zip", data / f"{config} 1_{op}.zip", rpm
+            record, baseline = data / f"{faulty}_{op}.zip", data / f"{config} 1_{op}.zip"
+            yield f"{faulty} {op} vs {config} 1", config, record, baseline, rpm
         a, b = list(ops)
         yield f"{config} 1 {a} vs {b}", config, data / f"{config} 1_{a}.zip", data / f"{config} 1_{b}.zip", ops[a]
         yield f"{config} 1 {b} vs {a}", config, data / f"{config} 1_{b}.zip", data / f"{config} 1_{a}.zip", ops[b]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -68,21 +69,55 @@ def cmd_simulate(args) -> int:
     solver. The CSV's first line says what was applied."""
     import math
 
-    import equinox as eqx
-
-    from .case import build_mesh, build_model, load_case
-    from .io import stage, write_csv
-    from .signals import PASSBAND, AcquisitionPlan
-
     for option, v in (("--duration", args.duration), ("--sample-rate", args.sample_rate)):
         if not (math.isfinite(v) and v > 0):
             raise JGearError(f"{option}: must be a finite number > 0, got {v:g}")
     if args.transient is not None and not (math.isfinite(args.transient) and args.transient >= 0):
         raise JGearError(f"--transient: must be a finite number >= 0, got {args.transient:g}")
     outputs = _outputs(args, **{"--out": args.out, "--plot": args.plot})
+    with _cache_every_program():
+        return _simulate(args, outputs)
+
+
+@contextlib.contextmanager
+def _cache_every_program():
+    """With the persistent compilation cache on (:func:`_enable_compile_cache`), every program compiled inside is
+    kept, the sub-second ones too (a record's programs and its case's small operations are many: together they are
+    seconds of a warm run); the threshold is restored after."""
+    import jax
+
+    if not jax.config.jax_compilation_cache_dir:
+        yield
+        return
+    before = jax.config.jax_persistent_cache_min_compile_time_secs
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    try:
+        yield
+    finally:
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", before)
+
+
+def _simulate(args, outputs) -> int:
+    """:func:`cmd_simulate` after its option checks."""
+    import equinox as eqx
+
+    from .case import build_mesh, build_model, load_case
+    from .io import stage, write_csv
+    from .signals import PASSBAND, AcquisitionPlan, oversampling_factor
+    from .signals._acquisition import tabulate_and_prepare
+
     case = load_case(args.case)
     mesh, faults = build_mesh(case)  # every input is checked before the first progress line
-    model = build_model(case, mesh, faults)
+
+    def build(table):
+        # the operating speed static (a Python float): the record's checks are done here, so the compiled programs
+        # hold no error callback and JAX's persistent compilation cache can keep them for the next run
+        model = build_model(case, mesh, faults, table=table)
+        return eqx.tree_at(lambda m: m.speed, model, float(model.speed))
+
+    # two small programs compiled at once: the stiffness table, then the mean stiffness, the static equilibrium and
+    # the highest natural frequency of the model built on it
+    model, y0, f_max = tabulate_and_prepare(mesh, build)
     fm = float(model.mesh_frequency)
     rpm = float(case.operating["pinion_speed_rpm"])
     at = f"f_m = {fm:.6g} Hz at operating.pinion_speed_rpm = {rpm:g}"
@@ -98,17 +133,15 @@ def cmd_simulate(args) -> int:
     transient = args.transient if args.transient is not None or not args.raw else 0.0
     stage("choosing the oversampling from the model's highest natural frequency" if not args.raw else
           "choosing the solver steps from the model's highest natural frequency")
-    plan = AcquisitionPlan(model, args.duration, args.sample_rate, transient, raw=args.raw, where="--")
-    # the operating speed static (a Python float): the record's checks are done here, so the compiled program holds
-    # no error callback and JAX's persistent compilation cache can keep it for the next run
-    fixed = eqx.tree_at(lambda m: m.speed, model, float(model.speed))
+    factor = oversampling_factor(model, args.sample_rate, f_max=f_max)
+    plan = AcquisitionPlan(model, args.duration, args.sample_rate, transient, raw=args.raw, factor=factor, where="--")
     stage(f"solving {plan.n_int} samples at {plan.rate:g} Hz ({args.solver} solver; compiling first)")
-    try:
+    try:  # the solve and the acquisition chain: two programs compiled at once
         if args.solver == "adaptive":
-            run, arg = (lambda m, j: plan.run(m, None, throw=False, jump_ts=j)), plan.jump_times(model)
+            run = plan.compile(model, jump_ts=plan.jump_times(model), throw=False, y0=y0)
         else:
-            run, arg = (lambda m, g: plan.run(m, g, throw=False)), plan.grid(model)
-        record = eqx.filter_jit(run)(fixed, arg)
+            run = plan.compile(model, plan.grid(model), throw=False, y0=y0)
+        record = run()
         result = int(record.result)
     except JGearError:
         raise

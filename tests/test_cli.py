@@ -203,6 +203,28 @@ def test_simulate_csv_contract(tmp_path):
     assert 0.3 * 925 < force.mean() < 1.7 * 925  # the mean mesh force is the load T/r_b1
 
 
+def test_simulate_from_the_compilation_cache_writes_the_compiled_record(tmp_path):
+    """A second ``jgear simulate`` of a case reads every program of the record (the small ones too) from the
+    persistent compilation cache the first filled, and writes the first's bytes."""
+    import os
+
+    case = tmp_path / "case.toml"
+    case.write_text(GOOD)
+    cache = tmp_path / "cache"
+    records = []
+    for i in range(2):
+        out = tmp_path / f"r{i}.csv"
+        r = subprocess.run([sys.executable, "-m", "jgear.cli", "simulate", str(case), "--duration", "0.01", "--out",
+                            str(out), "--quiet"], capture_output=True, text=True,
+                           env=dict(os.environ, JGEAR_CACHE_DIR=str(cache)))
+        assert r.returncode == 0, r.stderr
+        records.append(out.read_bytes())
+        if i == 0:
+            entries = sorted(cache.iterdir())
+    assert records[0] == records[1]
+    assert len(entries) > 10 and sorted(cache.iterdir()) == entries  # all kept by the first run, none added after
+
+
 @pytest.mark.parametrize(
     "text, extra, message",
     [

@@ -208,3 +208,132 @@ def test_plot_transforms_the_largest_whole_number_of_pinion_revolutions(tmp_path
     dte = 1e-6 * np.sin(2 * np.pi * F_M * t) * (1 + 0.1 * np.sin(2 * np.pi * F_P * t))
     plot_response({"test": (t, dte)}, FS, F_M, F_P, tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 1000
+
+
+# ---- the fast path of the record (issue #18: `jgear simulate` under 10 s cold) -------------------------------------
+
+
+@pytest.fixture(scope="module")
+def example_model():
+    from jgear.case import build_mesh, build_model, load_case
+
+    case = load_case(example_case_path())
+    return build_model(case, *build_mesh(case))
+
+
+def test_sampled_mesh_solve_is_diffrax_steps_with_friction_backlash_and_a_crack(monkeypatch):
+    """The grid solve of a model whose mesh is a function of time evaluates the mesh for a block of stages at once
+    (``solve_sampled``); with friction, backlash and a cracked tooth it gives diffrax's ``solver.step`` on the same
+    grid to rounding (measured: equal to the last bit in the states, 1e-13 in the gradients)."""
+    import math
+
+    import jax
+
+    import jgear
+    from jgear.dynamics import BendingTorsionPair, MeshInterface, _fixed_grid, simulate
+    from jgear.faults import RootCrack
+    from jgear.stiffness import MeshStiffness, tabulate
+
+    pair = jgear.GearPair((23, 84), 2e-3, face_width=0.02, bore_radius=(0.008, 0.03))
+    table = tabulate(MeshStiffness(pair, faults=(RootCrack("pinion", 0, 1.5e-3),)))
+    model = BendingTorsionPair(MeshInterface(table, 84 / 23, 1e-6), (0.22, 1.9), (4.86e-5, 3.51e-3),
+                               pair.base_radius, 1e8, 1e3, 20.0 / float(pair.base_radius[0]),
+                               RPM * 2 * math.pi / 60, 0.05, 0.1, 23)
+    jumps = model.jump_times(0.004 + 1 / FS)
+    run = lambda m: simulate(m, 0.004, FS, steps_per_sample=2, jump_ts=jumps).channels
+    fast = jax.jit(run)(model)
+    monkeypatch.setattr(_fixed_grid, "samples_mesh_in_time", lambda m: False)
+    steps = jax.jit(run)(model)
+    for name, ref in steps.items():
+        ref = np.asarray(ref)
+        np.testing.assert_allclose(np.asarray(fast[name]), ref, rtol=0, atol=1e-12 * np.abs(ref).max() + 1e-300,
+                                   err_msg=name)
+
+
+def test_fast_grid_record_agrees_with_the_adaptive_reference_to_1e_6(example_model):
+    """The filtered record of the default path (Dopri8 on the jump-aligned grid, mesh sampled per block of stages,
+    the chain compiled as two programs) against the adaptive Dopri8 reference (rtol 1e-8, told the jumps): every
+    channel within 1e-6 relative RMS (measured 2.5e-7 at most, the accelerations; 2e-9 the displacements)."""
+    from jgear.signals import AcquisitionPlan, acquire
+    from jgear.signals._acquisition import prepare_record
+
+    ref, _ = acquire(example_model, 0.01, FS, 0.005, adaptive=True)
+    model, y0, f_max = prepare_record(example_model)
+    plan = AcquisitionPlan(model, 0.01, FS, 0.005)
+    record = plan.compile(model, plan.grid(model), throw=False, y0=y0)()
+    assert int(record.result) == 0
+    for name, r in ref.channels.items():
+        r, x = np.asarray(r), np.asarray(record.channels[name])
+        if not np.any(r):
+            assert not np.any(x), name
+            continue
+        err = np.sqrt(np.mean((x - r) ** 2) / np.mean(r**2))
+        assert err < 1e-6, (name, err)
+    np.testing.assert_array_equal(np.asarray(record.time), np.asarray(ref.time))
+
+
+def test_compiled_chain_equals_run_and_the_preparation_equals_its_parts(example_model):
+    """``AcquisitionPlan.compile`` (solve and chain compiled at once) gives ``run``'s record to rounding;
+    ``tabulate_and_prepare`` (table and preparation compiled at once) gives the model ``build_model`` builds, its
+    equilibrium and ``natural_frequencies``' highest mode."""
+    import equinox as eqx
+    import jax
+
+    from jgear.case import build_mesh, build_model, load_case
+    from jgear.dynamics import natural_frequencies
+    from jgear.signals import AcquisitionPlan
+    from jgear.signals._acquisition import prepare_record, tabulate_and_prepare
+
+    case = load_case(example_case_path())
+    mesh, faults = build_mesh(case)
+    model, y0, f_max = tabulate_and_prepare(mesh, lambda table: build_model(case, mesh, faults, table=table))
+    ref_model, ref_y0, ref_f = prepare_record(example_model)
+    assert f_max == pytest.approx(ref_f, rel=1e-12)
+    assert f_max == pytest.approx(float(np.max(natural_frequencies(example_model).frequencies)), rel=1e-12)
+    np.testing.assert_allclose(np.asarray(y0), np.asarray(ref_y0), rtol=1e-13, atol=0)
+    for a, b in zip(jax.tree_util.tree_leaves(eqx.filter(model, eqx.is_array)),
+                    jax.tree_util.tree_leaves(eqx.filter(ref_model, eqx.is_array))):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0)
+    plan = AcquisitionPlan(model, 0.005, FS, None, raw=True, factor=3)
+    grid = plan.grid(model)
+    two = plan.compile(model, grid, y0=y0)()
+    one = eqx.filter_jit(lambda m, g, y: plan.run(m, g, y0=y))(model, grid, y0)
+    assert set(two.channels) == set(one.channels) == set(plan.channels)
+    for name in one.channels:
+        a, b = np.asarray(two.channels[name]), np.asarray(one.channels[name])
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max(), err_msg=name)
+    assert int(two.steps) == int(one.steps) and int(two.result) == int(one.result) == 0
+
+
+def test_decimate_is_the_strided_valid_convolution():
+    from jgear.signals import acquisition_filter, decimate
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((3, 4001))
+    for factor, derivative in ((2, 0), (3, 2), (1, 1)):
+        h = acquisition_filter(FS, factor, derivative)
+        y = np.asarray(decimate(x, h, factor))
+        ref = np.stack([np.convolve(r, h, mode="valid")[::factor] for r in x])
+        np.testing.assert_allclose(y, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+        np.testing.assert_allclose(np.asarray(decimate(x[1], h, factor)), ref[1], rtol=0,
+                                   atol=1e-12 * np.abs(ref).max())
+
+
+def test_write_csv_writes_what_savetxt_writes(tmp_path):
+    """``write_csv`` formats blocks of rows with one ``%`` each: the bytes of ``np.savetxt`` (header, formats, a
+    partial last block)."""
+    import io
+
+    from jgear.io import write_csv
+    from jgear.io._tables import _BLOCK_ROWS
+
+    rng = np.random.default_rng(1)
+    n = 2 * _BLOCK_ROWS + 17
+    cols = {"time": np.arange(n) / FS, "x": rng.standard_normal(n) * 1e-9, "pairs": rng.integers(1, 3, n),
+            "y": rng.standard_normal(n) * 1e5}
+    write_csv(tmp_path / "a.csv", cols, {"pairs": "%d"}, comment="one\ntwo")
+    buf = io.StringIO()
+    buf.write("# one\n# two\n")
+    np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="",
+               fmt=["%.10g", "%.10g", "%d", "%.10g"])
+    assert (tmp_path / "a.csv").read_text() == buf.getvalue()

@@ -88,13 +88,13 @@ def support_matrices(table, key: str) -> np.ndarray:
     return a
 
 
-def build_model(case, mesh, faults, damping_ratio: float | None = None):
+def build_model(case, mesh, faults, damping_ratio: float | None = None, table=None):
     """The 6-DOF bending–torsion model of a case (the cylindrical-gear fault study's): masses, inertias, supports
-    (:func:`support_matrices`), operating point."""
-    import equinox as eqx
-
+    (:func:`support_matrices`), operating point. ``table``: the mesh's tabulated stiffness if computed already
+    (:func:`jgear.stiffness.tabulate` of ``mesh``; default: computed here)."""
     from ..dynamics import BendingTorsionPair, MeshInterface
     from ..faults import FourierGearError
+    from ..signals._acquisition import run_once
     from ..stiffness import tabulate
 
     pair_t, sup, op = case.pair_table, case.support, case.operating
@@ -128,7 +128,9 @@ def build_model(case, mesh, faults, damping_ratio: float | None = None):
             raise CaseError(f"operating.{key}: must be a number >= 0, got {v!r}")
     pair = case.pair
     errors = [f for f in faults if isinstance(f, FourierGearError)]
-    interface = MeshInterface(eqx.filter_jit(tabulate)(mesh), pair.teeth[1] / pair.teeth[0], half_backlash, errors)
+    if table is None:  # a program that runs once: compiled for compile speed (jgear.signals._acquisition.ONE_SHOT)
+        table = run_once(tabulate, mesh)
+    interface = MeshInterface(table, pair.teeth[1] / pair.teeth[0], half_backlash, errors)
     return BendingTorsionPair(
         interface, mass, inertia, pair.base_radius, stiffness, damping, torque / float(pair.base_radius[0]),
         rpm * 2 * np.pi / 60, ratio, friction, pair.teeth[0],

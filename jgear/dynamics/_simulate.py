@@ -74,6 +74,35 @@ def simulate(
         harmonics: the highest mesh harmonic the record must resolve: the sample rate must exceed twice its
             frequency (checked at once for a concrete model, when it runs under jit).
     """
+    model, ts, ys, result, steps = solve_states(
+        model, duration, sample_rate, transient, solver=solver, stepsize_controller=stepsize_controller,
+        adjoint=adjoint, y0=y0, max_steps=max_steps, dt0=dt0, throw=throw, jump_ts=jump_ts, channels=channels,
+        harmonics=harmonics, steps_per_sample=steps_per_sample, grid=grid)
+    return _response(model, ts, ys, transient, channels, result, steps)
+
+
+def solve_states(
+    model: AbstractGearModel,
+    duration: float,
+    sample_rate: float = 51200.0,
+    transient: float = 0.0,
+    solver: diffrax.AbstractSolver | None = None,
+    stepsize_controller: diffrax.AbstractStepSizeController | None = None,
+    adjoint: diffrax.AbstractAdjoint | None = None,
+    y0: Float[Array, " n"] | None = None,
+    max_steps: int | None = None,
+    dt0: float | None = None,
+    throw: bool = True,
+    jump_ts: Float[Array, " J"] | None = None,
+    channels: tuple[str, ...] | None = None,
+    harmonics: int = 1,
+    steps_per_sample: int | None = None,
+    grid: StepGrid | None = None,
+) -> tuple:
+    """:func:`simulate` up to the states: (the model as solved, with its meshes' mean stiffness cached; the times ts
+    of the samples; the states ys (T, n) at ts; the solver's result code; its number of steps). A caller that
+    derives the channels itself (:meth:`jgear.signals.AcquisitionPlan.chain`) compiles the solve and the channels
+    as two programs. Arguments as :func:`simulate`'s."""
     n = int(round(duration * sample_rate))
     if not sample_rate > 0:
         raise JGearError(f"simulate.sample_rate: must be > 0, got {sample_rate!r}")
@@ -119,7 +148,7 @@ def simulate(
             raise JGearError(f"simulate.grid: made for {grid.n_out - grid.n_pre} samples, the record has {n}")
         ys, result = solve_on_grid(model, y0, grid, solver)
         ys = throw_if_failed(ys[grid.n_pre:], result, throw)
-        return _response(model, ts, ys, transient, channels, result, grid.steps)
+        return model, ts, ys, result, grid.steps
     controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
     if jump_ts is not None:
         if not isinstance(controller, diffrax.AbstractAdaptiveStepSizeController):
@@ -145,7 +174,7 @@ def simulate(
         max_steps=64 * n + 4096 if max_steps is None else max_steps,
         throw=throw,
     )
-    return _response(model, ts, sol.ys, transient, channels, sol.result._value, sol.stats["num_accepted_steps"])
+    return model, ts, sol.ys, sol.result._value, sol.stats["num_accepted_steps"]
 
 
 def _response(model, ts, ys, transient, channels, result, steps) -> Response:

@@ -8,6 +8,8 @@ import numpy as np
 
 from ._outputs import atomic_write
 
+_BLOCK_ROWS = 4096  # rows formatted by one % operation
+
 
 def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[str, str] | None = None,
               comment: str | None = None) -> None:
@@ -25,13 +27,17 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray], formats: dict[st
     for k, v in arrays.items():
         if not np.all(np.isfinite(v)):
             raise ValueError(f"column {k!r} holds non-finite values; nothing written")
-    fmt = [formats.get(k, "%.10g") for k in arrays]
+    row = ",".join(formats.get(k, "%.10g") for k in arrays) + "\n"
     data = np.column_stack(list(arrays.values()))
 
     def write(tmp: Path) -> None:
         with open(tmp, "w") as fh:
             for line in lines:
                 fh.write(f"# {line}".rstrip() + "\n")
-            np.savetxt(fh, data, delimiter=",", header=",".join(arrays), comments="", fmt=fmt)
+            fh.write(",".join(arrays) + "\n")
+            # what np.savetxt writes (each row ``row % tuple(values)``), formatted a block of rows at a time
+            for i in range(0, data.shape[0], _BLOCK_ROWS):
+                block = data[i: i + _BLOCK_ROWS]
+                fh.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
 
     atomic_write(path, write)  # the mode of the file it replaces, or the umask's; nothing left on failure

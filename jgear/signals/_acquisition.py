@@ -43,14 +43,14 @@ def decimation_filter(output_rate: float, factor: int = 2, derivative: int = 0, 
 
 def decimate(x: Float[ArrayLike, "... n"], filt: np.ndarray, factor: int) -> Float[Array, "... m"]:
     """Filter by ``filt`` (its 'valid' part only: no edge effects) and keep every ``factor``-th sample. Output sample
-    k sits at input sample factor·k + (len(filt) − 1)/2."""
-    import jax
-
+    k sits at input sample factor·k + (len(filt) − 1)/2. One strided convolution: only the kept outputs are computed
+    (the same sums as ``jnp.convolve(x, filt, "valid")[::factor]``)."""
     x = jnp.asarray(x, dtype=float)
-    h = jnp.asarray(filt)
-    conv = lambda r: jnp.convolve(r, h, mode="valid")
-    y = conv(x) if x.ndim == 1 else jax.vmap(conv)(x.reshape(-1, x.shape[-1])).reshape(x.shape[:-1] + (-1,))
-    return y[..., ::factor]
+    h = jnp.asarray(filt, dtype=float)
+    lhs = x.reshape(-1, 1, x.shape[-1])
+    y = _jax.lax.conv_general_dilated(lhs, h[::-1].reshape(1, 1, -1), window_strides=(int(factor),), padding="VALID",
+                                      precision=_jax.lax.Precision.HIGHEST)
+    return y.reshape(x.shape[:-1] + (-1,))
 
 
 def acquisition_filter(output_rate: float, factor: int = 2, derivative: int = 0) -> np.ndarray:
@@ -72,7 +72,131 @@ STOPBAND = 0.5  # … and stop from this one
 FOLD_MARGIN = 10.0  # what folds into the flat band comes from at least this many times the highest mode
 
 
-def oversampling_factor(model, sample_rate: float, fold_margin: float | None = FOLD_MARGIN) -> int:
+# XLA options of the record's programs. XLA:CPU's LLVM IR emitters instead of its newer fusion emitters: the same
+# kernels' arithmetic, compiled in about half the time (measured on the record's solve and chain; the solve's loop
+# runs as fast); a program that runs once on small data also at the lowest backend optimisation level (the table of
+# the example pair then compiles in a fifth of the default time). Options this XLA does not know are dropped
+# (compile_with).
+FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
+ONE_SHOT = {**FAST_COMPILE, "xla_backend_optimization_level": 0}
+
+
+def compile_with(lowered, options: dict):
+    """``lowered.compile(options)``, without the options this XLA does not have (an error names them)."""
+    options = dict(options)
+    while True:
+        try:
+            return lowered.compile(options) if options else lowered.compile()
+        except Exception as e:
+            unknown = [k for k in options if k in str(e) and "compile option" in str(e)]
+            if not unknown:
+                raise
+            for k in unknown:
+                del options[k]
+
+
+def run_once(fn, *args):
+    """``eqx.filter_jit(fn)(*args)`` for a program that runs once on small data (a table, an equilibrium, a
+    Jacobian), compiled with :data:`ONE_SHOT` (a fifth of the default compile time; IEEE arithmetic either way:
+    results equal to rounding, ~1e-16 of the table's values). Under a trace (jit, vmap, grad) it is ``fn(*args)``."""
+    import equinox as eqx
+
+    if any(isinstance(x, _jax.core.Tracer) for x in _jax.tree_util.tree_leaves(args)):
+        return fn(*args)
+    return compile_with(eqx.filter_jit(fn).lower(*args), ONE_SHOT)(*args)
+
+
+def run_once_then(first, args, build, second):
+    """``x = first(*args)``, ``b = build(x)`` (Python: assembles a pytree of x), then ``second(b)``: two one-shot
+    programs (:func:`run_once`) compiled at the same time: the first's in a second thread (XLA compiles without
+    holding Python's lock) while this one runs ``build`` on placeholders of x's shapes (its imports and its errors
+    come then, before any result) and compiles the second. Returns (b, second(b)). Should ``build`` give another
+    structure for the real x, the second program is compiled again for it."""
+    import threading
+
+    import equinox as eqx
+
+    lowered = eqx.filter_jit(first).lower(*args)
+    done: dict = {}
+
+    def compile_first():
+        try:
+            done["first"] = compile_with(lowered, ONE_SHOT)
+        except BaseException as e:  # re-raised below
+            done["error"] = e
+
+    worker = threading.Thread(target=compile_first, name="jgear-compile-first", daemon=True)
+    worker.start()
+    try:
+        shapes = lowered.postprocess(lowered.lowered.out_info)
+        placeholder = _jax.tree_util.tree_map(
+            lambda s: np.zeros(s.shape, s.dtype) if isinstance(s, _jax.ShapeDtypeStruct) else s, shapes)
+        planned = build(placeholder)
+        try:
+            compiled_second = compile_with(eqx.filter_jit(second).lower(planned), ONE_SHOT)
+        except Exception:  # compiled again below for the real model, where the error shows
+            compiled_second = None
+    finally:
+        worker.join()
+    if "error" in done:
+        raise done["error"]
+    b = build(done["first"](*args))
+    if compiled_second is not None and _same_static(planned, b):
+        try:
+            return b, compiled_second(b)
+        except (TypeError, ValueError):  # the real arrays' types differ from the placeholders' (weak types)
+            pass
+    return b, run_once(second, b)
+
+
+def _same_static(a, b) -> bool:
+    """Whether two pytrees have the same structure and the same non-array leaves (what a compiled program bakes in)."""
+    import equinox as eqx
+
+    sa, sb = eqx.filter(a, eqx.is_array, inverse=True), eqx.filter(b, eqx.is_array, inverse=True)
+    return _jax.tree_util.tree_structure(a) == _jax.tree_util.tree_structure(b) and bool(eqx.tree_equal(sa, sb))
+
+
+def highest_natural_frequency(state_matrix, rigid_tol: float = 1e-6) -> float:
+    """The highest damped natural frequency (Hz) of a linearised model's state matrix A (the rule of
+    :func:`jgear.dynamics.natural_frequencies`: eigenvalues −ζω ± iω_d, rigid-body modes dropped)."""
+    lam = np.linalg.eig(np.asarray(state_matrix))[0]
+    scale = np.max(np.abs(lam))
+    keep = (lam.imag > rigid_tol * scale) & (np.abs(lam) > rigid_tol * scale)
+    return float(np.max(lam.imag[keep]) / (2 * np.pi))
+
+
+def _record_setup(model):
+    """(prepared model, static equilibrium, state matrix at the mean stiffness): :func:`prepare_record`'s program."""
+    from ..dynamics import linearised
+    from ..dynamics._mesh_interface import prepare
+
+    prepared = prepare(model)
+    return prepared, prepared.initial_state(), linearised(prepared)[0]
+
+
+def prepare_record(model):
+    """What the record of a concrete ``model`` needs before its solve, from one program (:func:`run_once`):
+    (the model with the mean stiffness of its meshes cached (``jgear.dynamics`` ``prepare``: the solve would
+    compute it again), its initial state (the static equilibrium), its highest natural frequency in Hz (for
+    :func:`oversampling_factor`'s ``f_max``)). The solve's program then holds neither the mean nor the equilibrium."""
+    prepared, y0, a = run_once(_record_setup, model)
+    return prepared, y0, highest_natural_frequency(a)
+
+
+def tabulate_and_prepare(mesh, build):
+    """:func:`prepare_record` of the model ``build(table)`` of the mesh stiffness ``mesh`` (``build``: Python that
+    assembles the model from its table, e.g. ``jgear.case.build_model(..., table=table)``): the tabulation's program
+    and the preparation's compiled at the same time (:func:`run_once_then`). Returns (model, y0, f_max) as
+    :func:`prepare_record` does."""
+    from ..stiffness import tabulate
+
+    _, (prepared, y0, a) = run_once_then(tabulate, (mesh,), build, _record_setup)
+    return prepared, y0, highest_natural_frequency(a)
+
+
+def oversampling_factor(model, sample_rate: float, fold_margin: float | None = FOLD_MARGIN,
+                        f_max: float | None = None) -> int:
     """The oversampling R of a simulated record at ``sample_rate`` for ``model`` (concrete; its highest natural
     frequency f_max linearised at the mean mesh stiffness): the smallest integer R >= 2 with
 
@@ -84,12 +208,15 @@ def oversampling_factor(model, sample_rate: float, fold_margin: float | None = F
        has fallen as 1/f³ (the stiffness jumps make it C¹) by 60 dB at the default 10 — the filter then multiplies
        it by (f_folded / f)² on top. With the sweep's rule alone the 23/84 pair at 51.2 kHz (R = 2) shows mesh
        harmonic 141 folded onto 21.3 kHz at −54 dB of the strongest mesh line; R = 3 puts it at −67 dB, R = 4 at
-       −76 dB. Any integer R then (not only powers of two): the filter and the decimation take any."""
+       −76 dB. Any integer R then (not only powers of two): the filter and the decimation take any.
+
+    ``f_max``: the highest natural frequency if known (:func:`prepare_record`), else computed here."""
     import math
 
-    from ..dynamics import natural_frequencies
+    if f_max is None:
+        from ..dynamics import natural_frequencies
 
-    f_max = float(np.max(natural_frequencies(model).frequencies))
+        f_max = float(np.max(natural_frequencies(model).frequencies))
     r = max(2, int(2 ** math.ceil(math.log2(4.0 * f_max / sample_rate))))
     if fold_margin is not None:
         r = max(r, int(math.ceil(fold_margin * f_max / sample_rate + PASSBAND - 1e-12)))
@@ -169,8 +296,13 @@ class AcquisitionPlan:
             factor = oversampling_factor(model, sample_rate)
         if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
             raise JGearError(f"{where}factor: must be an integer >= 1, got {factor!r}")
-        # shapes only, the initial state included (evaluated eagerly, its many small operations cost seconds)
-        known = _jax.eval_shape(lambda m: m.channels(jnp.zeros(1), m.initial_state()[None]), model)
+        # shapes only, the initial state included (evaluated eagerly, its many small operations cost seconds); a
+        # model whose mesh is a function of time with its mean cached has the channels of its constant-stiffness
+        # twin, whose trace holds no table look-up
+        from ..dynamics._fixed_grid import samples_mesh_in_time
+
+        names_of = model.at_mean_stiffness() if samples_mesh_in_time(model) else model
+        known = _jax.eval_shape(lambda m: m.channels(jnp.zeros(1), m.initial_state()[None]), names_of)
         channels = tuple(sorted(known)) if channels is None else tuple(channels)
         unknown = [c for c in channels if c not in known]
         if unknown:
@@ -254,30 +386,90 @@ class AcquisitionPlan:
         ts = self.t0 + np.arange(self.n_int) / self.rate
         return aligned_grid(ts, self.rate, self.steps, self.jump_times(model, speed))
 
-    def run(self, model, grid=None, solver=None, throw: bool = True, jump_ts=None) -> Acquired:
+    def run(self, model, grid=None, solver=None, throw: bool = True, jump_ts=None, y0=None) -> Acquired:
         """Solve ``model`` on ``grid`` (:meth:`grid`) and apply the chain (traceable: jit, vmap, grad). Without a
         grid: :func:`~jgear.dynamics.simulate`'s adaptive solver (Dopri8, rtol 1e-8), told the jumps ``jump_ts``
-        (:meth:`jump_times`) if given: the reference, not the fast path."""
+        (:meth:`jump_times`) if given: the reference, not the fast path. ``y0``: the initial state if computed
+        already (:func:`prepare_record`; default the model's static equilibrium). :meth:`solve` then
+        :meth:`chain`; :meth:`compile` compiles them as two programs at once."""
+        return self.chain(*self.solve(model, grid, solver, throw, jump_ts, y0))
+
+    def solve(self, model, grid=None, solver=None, throw: bool = True, jump_ts=None, y0=None):
+        """The solve of :meth:`run`: (the model as solved, its states at the internal samples, the solver's result
+        code, its number of steps)."""
+        from ..dynamics._simulate import solve_states
+
+        kw = dict(grid=grid) if grid is not None else dict(jump_ts=jump_ts)
+        solved, _, ys, result, steps = solve_states(model, self.n_int / self.rate, self.rate, self.t0, throw=throw,
+                                                    solver=solver, y0=y0, **kw)
+        return solved, ys, result, steps
+
+    def chain(self, model, ys, result, steps) -> Acquired:
+        """The acquisition chain of :meth:`run` on the states ``ys`` at the internal samples (:meth:`solve`): the
+        sources of the channels, filtered and decimated (or, raw, the channels)."""
         import jax.numpy as jnp
 
-        from ..dynamics import simulate
+        from ..dynamics._mesh_interface import prepare
 
-        sources = tuple(dict.fromkeys(s for _, s, _ in self.sources))
-        kw = dict(grid=grid) if grid is not None else dict(jump_ts=jump_ts)
-        r = simulate(model, self.n_int / self.rate, self.rate, self.t0, throw=throw, channels=sources,
-                     solver=solver, **kw)
+        ts = self.t0 + jnp.arange(self.n_int) / self.rate  # the times of the solve's samples (the same operations)
+        channels = prepare(model).channels(ts, ys)  # every channel: the unused ones cost nothing once compiled
         if self.raw:
-            out = {c: r.channels[c] for c in self.channels}
+            out = {c: channels[c] for c in self.channels}
         else:
-            out = {}
-            for c, s, d in self.sources:
-                filt = self.filters[d]
+            filtered = {}
+            for d, filt in self.filters.items():  # one strided convolution per filter, over all its sources
+                names = tuple(dict.fromkeys(s for _, s, dd in self.sources if dd == d))
                 skip = self.half - filt.size // 2  # a shorter filter starts later: every output at the same time
-                x = r.channels[s]
+                x = jnp.stack([channels[s] for s in names], axis=-2)
                 if skip:
-                    x = x[skip: x.shape[-1] - skip]
-                out[c] = decimate(x, filt, self.factor)
-        return Acquired(jnp.asarray(self.time), out, r.result, r.steps)
+                    x = x[..., skip: x.shape[-1] - skip]
+                y = decimate(x, filt, self.factor)
+                filtered.update({(s, d): y[..., i, :] for i, s in enumerate(names)})
+            out = {c: filtered[s, d] for c, s, d in self.sources}
+        return Acquired(jnp.asarray(self.time), out, result, steps)
+
+    def compile(self, model, grid=None, solver=None, throw: bool = True, jump_ts=None, y0=None):
+        """:meth:`run` for one concrete ``model`` as two compiled programs, :meth:`solve` and :meth:`chain`, compiled
+        at the same time: the chain's in a second thread (XLA compiles without holding Python's lock), so on two
+        cores its compilation hides behind the solve's compilation and run. Returns a function of no arguments that
+        runs both (the solve first, while the chain may still be compiling) and returns what :meth:`run` returns (to
+        rounding: the same operations, compiled apart)."""
+        import threading
+
+        import equinox as eqx
+
+        args = (model, grid, jump_ts, y0)
+        dynamic, static = eqx.partition(args, eqx.is_array)
+        solve = _jax.jit(lambda d: (lambda m, g, j, y: self.solve(m, g, solver, throw, j, y)[1:])(
+            *eqx.combine(d, static)))
+        traced = solve.trace(dynamic)
+        states = traced.out_info  # (ys, result, steps): shapes and types, for the chain's compilation
+        m_dyn, m_static = eqx.partition(model, eqx.is_array)
+        chain = _jax.jit(lambda d, ys, result, steps: self.chain(eqx.combine(d, m_static), ys, result, steps))
+        done: dict = {}
+
+        def compile_chain():
+            try:
+                done["chain"] = compile_with(chain.trace(m_dyn, *states).lower(), FAST_COMPILE)
+            except BaseException as e:  # re-raised in the caller's thread
+                done["error"] = e
+
+        worker = threading.Thread(target=compile_chain, name="jgear-compile-chain", daemon=True)
+        worker.start()
+        try:
+            compiled = compile_with(traced.lower(), FAST_COMPILE)
+        except BaseException:
+            worker.join()
+            raise
+
+        def run():  # the solve runs while the chain may still compile
+            states = compiled(dynamic)
+            worker.join()
+            if "error" in done:
+                raise done["error"]
+            return done["chain"](m_dyn, *states)
+
+        return run
 
 
 def acquire(model, duration: float, sample_rate: float = 51200.0, transient: float | None = None, channels=None,

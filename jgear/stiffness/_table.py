@@ -44,12 +44,18 @@ class MeshStiffnessTable(AbstractMeshStiffness):
     max_pairs: int = eqx.field(static=True)
 
     def _row(self, table, slope, row, slc, x):
-        """Cubic Hermite interpolation of ``table[row, slc]`` at x (inside the node range)."""
+        """Cubic Hermite interpolation of ``table[row, slc]`` at x (inside the node range). The four values of an
+        interval (f0, f1, f0', f1') are one gathered row of a (teeth·slices·intervals, 4) array: one gather per
+        point instead of four (XLA's scalar gathers dominated the cost of an evaluation); the same arithmetic."""
         h = self.nodes[1] - self.nodes[0]
-        i = jnp.clip(jnp.floor((x - self.nodes[0]) / h).astype(int), 0, self.nodes.size - 2)
+        n = self.nodes.size
+        i = jnp.clip(jnp.floor((x - self.nodes[0]) / h).astype(int), 0, n - 2)
         t = (x - self.nodes[i]) / h
-        f0, f1 = table[row, slc, i], table[row, slc, i + 1]
-        d0, d1 = slope[row, slc, i] * h, slope[row, slc, i + 1] * h
+        packed = jnp.stack([table[..., :-1], table[..., 1:], slope[..., :-1], slope[..., 1:]], axis=-1)
+        flat = (row * table.shape[1] + slc) * (n - 1) + i
+        v = jnp.take(packed.reshape(-1, 4), flat, axis=0, mode="clip")
+        f0, f1 = v[..., 0], v[..., 1]
+        d0, d1 = v[..., 2] * h, v[..., 3] * h
         t2, t3 = t * t, t * t * t
         return (2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + t) * d0 + (-2 * t3 + 3 * t2) * f1 + (t3 - t2) * d1
 
