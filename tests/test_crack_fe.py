@@ -103,6 +103,7 @@ def test_root_model_monotone_in_depth_past_the_centre_line(member):
     assert depths[-1] * math.sin(math.radians(45)) > float(RootCrack("pinion", 0, 1e-3).reference_thickness(geom))
 
 
+@pytest.mark.slow  # 16-20 s: in the slow tier to keep the default pytest under 10 minutes
 def test_root_model_gradient_against_central_differences():
     pair = _pair()
 

@@ -25,6 +25,7 @@ def test_layers_import_downward():
                 assert f"from ..{name}" not in text and f"jgear.{name}" not in text, (f, name)
 
 
+@pytest.mark.slow  # 16-20 s: in the slow tier to keep the default pytest under 10 minutes
 def test_docs_crack_table_is_current():
     import sys
 

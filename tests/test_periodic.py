@@ -197,6 +197,7 @@ class _HarmonicStiffness(AbstractMeshStiffness):
         return self(theta)[..., None, None], jnp.zeros(jnp.shape(theta) + (1, 1))
 
 
+@pytest.mark.slow  # 16-20 s: in the slow tier to keep the default pytest under 10 minutes
 def test_backlash_jump_and_hysteresis_vanish_at_high_load(pair_23_84):
     """Light load: sweeping the mesh frequency through the primary resonance f_n = √(k̄/m_e)/2π up and down gives two
     branches over a band below f_n (softening: contact loss lowers the effective stiffness), with jumps at its edges

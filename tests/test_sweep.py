@@ -224,6 +224,7 @@ def test_repeated_levels_and_unknown_keys_exit_2_naming_the_key(tmp_path, capsys
     assert not out.exists() and not list(tmp_path.glob("db.zarr*"))
 
 
+@pytest.mark.slow  # 16-20 s: in the slow tier to keep the default pytest under 10 minutes
 def test_sweep_prints_no_warnings_and_stores_shaft_names_as_zarr_v3_strings(tmp_path, capsys):
     """With every warning an error, a sweep and its NetCDF export run clean: the ``shaft`` coordinate is stored as
     Zarr v3's specified variable-length ``string`` (not the unspecified fixed-length UTF-32 that made Zarr print
