@@ -8,6 +8,7 @@ import sys
 import time
 
 import pytest
+from cli_checks import bad_input
 
 from jgear.case import example_case_path
 from jgear.cli import main
@@ -21,15 +22,7 @@ def _case(tmp_path, text=GOOD, name="case.toml"):
     return path
 
 
-def _bad(capsys, argv, *expected):
-    """Exit 2, exactly one line on stderr holding every expected piece, no traceback."""
-    code = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.count("\n") == 1 and err.startswith("jgear: error: "), err
-    for piece in expected:
-        assert piece in err, (piece, err)
-    return err
+_bad = bad_input
 
 
 def _nothing_written(folder, *keep):

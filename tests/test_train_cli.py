@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 import train_truth as tt
+from cli_checks import bad_input
 from train_cases import STAGE
 
 from jgear.cli import main
@@ -68,13 +69,7 @@ def test_diagnose_train_names_the_eccentric_gear_and_writes_the_report(files, tm
     assert "gear_eccentricity" in capsys.readouterr().out
 
 
-def _bad(capsys, argv, *expected):
-    code = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.count("\n") == 1 and err.startswith("jgear: error: "), err
-    for piece in expected:
-        assert piece in err, (piece, err)
+_bad = bad_input
 
 
 def test_a_train_without_a_baseline_is_an_error(files, tmp_path, capsys):

@@ -32,7 +32,7 @@ def train_gears(case) -> list[GearSpec]:
     return out
 
 
-def _triplet(rec: MeasuredRecord, case, nominal_hz: float):
+def _triplet(rec: MeasuredRecord, nominal_hz: float):
     if rec.pulse_times is not None:
         angle = rec.angle("input")
     else:  # no tachometer: the nominal constant speed
@@ -70,7 +70,7 @@ def diagnose_train_files(case_path: str | Path, out: str | Path, report: str | P
           f"({base.duration:.3g} s)")
     gears = train_gears(case)
     ratios = dict(zip(case.shafts, case.speed_ratios))
-    result = diagnose_train(gears, ratios, _triplet(rec, case, nominal), _triplet(base, case, nominal), settings,
+    result = diagnose_train(gears, ratios, _triplet(rec, nominal), _triplet(base, nominal), settings,
                             progress=stage)
     public = {k: result[k] for k in PUBLIC}
     public["channels"] = list(rec.channels)

@@ -129,8 +129,3 @@ def shaft_lines(shaft: str, ratios: dict[str, float], gears: list[tuple[int, Gea
     noise = np.median(np.abs(halves[0] - halves[1]) ** 2, axis=1) / (2 * np.log(2))
     variance = gain[:, None] * np.abs(base.lines[:, orders]) ** 2 + noise[:, None]
     return ShaftLines(shaft, orders, halves, carriers, variance, families, rec, base, gain, tuple(speeds))
-
-
-def record_triplet(values: np.ndarray, sample_rate: float, input_angle: np.ndarray):
-    """(values, sample_rate, input angle) as :func:`shaft_lines` takes them."""
-    return (np.atleast_2d(np.asarray(values, float)), float(sample_rate), np.asarray(input_angle, float))
