@@ -4,9 +4,9 @@ Side by side in one run, each with its relative RMS error of the pinion y accele
 reference (adaptive Dopri8, rtol 1e-12, told the jump times):
 
 * scipy ``solve_ivp`` (DOP853, rtol 1e-8, one case at a time, NumPy right-hand side with the same tabulated stiffness);
-* jgear adaptive Dopri8 (rtol 1e-8): not told the jumps, told them (``jump_ts``), and with a smooth stiffness (the
-  table's Fourier series up to H mesh harmonics) instead of the jumping one;
-* jgear on the jump-aligned fixed grid (Dopri8, 2 steps per sample, ``steps_per_sample=2``): one case, and a batch of
+* jgear adaptive Dopri8 (rtol 1e-8): not told the jumps, told them (``AdaptiveStepping(jump_ts=...)``), and with a
+  smooth stiffness (the table's Fourier series up to H mesh harmonics) instead of the jumping one;
+* jgear on the jump-aligned fixed grid (Dopri8, ``GridStepping(steps_per_sample=2)``): one case, and a batch of
   crack depths (``jax.lax.map`` over vmapped chunks of 64) against the vmapped adaptive solve;
 * the cost of one gradient of the RMS acceleration with respect to the support stiffness (reverse and forward mode);
 * the arithmetic floor: XLA's flop count of one vector-field evaluation × evaluations, beside the measured time.
@@ -38,7 +38,7 @@ from scipy.integrate import solve_ivp
 
 import jgear
 from jgear import GearPair
-from jgear.dynamics import BendingTorsionPair, MeshInterface, simulate
+from jgear.dynamics import AdaptiveStepping, BendingTorsionPair, GridStepping, MeshInterface, simulate
 from jgear.dynamics._mesh_interface import prepare
 from jgear.faults import RootCrack
 from jgear.stiffness import AbstractMeshStiffness, MeshStiffness, tabulate
@@ -149,8 +149,9 @@ def main(quick: bool):
     jumps = model.jump_times(t1)
     big = 4_000_000 * (1 + int(duration))
     tight = diffrax.PIDController(rtol=1e-12, atol=1e-13, dtmin=1e-13)  # dtmin: a sliver step at a jump is accepted
-    ref = eqx.filter_jit(
-        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(model)
+    tight = AdaptiveStepping(controller=tight, jump_ts=jumps, max_steps=big)
+    on_grid = GridStepping(steps_per_sample=2, jump_ts=jumps)
+    ref = eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, tight))(model)
     a_ref = np.asarray(ref.channels["pinion_y_acceleration"])
 
     rhs = numpy_rhs(model)
@@ -170,12 +171,12 @@ def main(quick: bool):
     t_pid, _ = add("jgear adaptive Dopri8 rtol 1e-8, one case",
                    eqx.filter_jit(lambda m: simulate(m, duration, FS, channels=ACC)), model)
     add("jgear adaptive Dopri8 rtol 1e-8 + jump_ts, one case",
-        eqx.filter_jit(lambda m: simulate(m, duration, FS, jump_ts=jumps, channels=ACC)), model)
+        eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, AdaptiveStepping(jump_ts=jumps), channels=ACC)), model)
     for h in (10, 40):
         smooth = eqx.tree_at(lambda m: m.mesh.stiffness, model, FourierStiffness(model.mesh.stiffness, h))
         add(f"jgear adaptive Dopri8 rtol 1e-8, smooth stiffness (H = {h}), one case",
             eqx.filter_jit(lambda m: simulate(m, duration, FS, channels=ACC)), smooth)
-    grid = eqx.filter_jit(lambda m: simulate(m, duration, FS, steps_per_sample=2, jump_ts=jumps, channels=ACC))
+    grid = eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, on_grid, channels=ACC))
     t_one, r_one = add("jgear jump-aligned grid Dopri8 2/sample, one case", grid, model)
     steps = int(r_one.steps)
 
@@ -189,18 +190,17 @@ def main(quick: bool):
     adaptive_batch = jax.jit(jax.vmap(lambda d: simulate(with_depth(d), duration, FS, throw=False, channels=ACC)))
     n_ab = min(n_batch, 16)  # the vmapped adaptive solve costs about the same per case at any batch size
     t_ab, r_ab = timed(adaptive_batch, depths[:n_ab])
-    grid_case = lambda d: simulate(with_depth(d), duration, FS, throw=False, steps_per_sample=2,
-                                   jump_ts=jumps, channels=ACC)
+    grid_case = lambda d: simulate(with_depth(d), duration, FS, 0.0, on_grid, throw=False, channels=ACC)
     grid_batch = jax.jit(lambda ds: jax.lax.map(grid_case, ds, batch_size=min(64, n_batch)))
     t_gb, r_gb = timed(grid_batch, depths)
     # accuracy of the batch: the case nearest 1.5 mm against its own tight reference
     i = int(np.argmin(np.abs(np.asarray(depths) - 1.5e-3)))
     ref_i = eqx.filter_jit(
-        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(
+        lambda m: simulate(m, duration, FS, 0.0, tight))(
         with_depth(depths[i]))
     i_ab = int(np.argmin(np.abs(np.asarray(depths[:n_ab]) - 1.5e-3)))
     ref_ab = eqx.filter_jit(
-        lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps, max_steps=big))(
+        lambda m: simulate(m, duration, FS, 0.0, tight))(
         with_depth(depths[i_ab]))
     err_ab = rms_error(r_ab.channels["pinion_y_acceleration"][i_ab], ref_ab.channels["pinion_y_acceleration"])
     err_gb = rms_error(r_gb.channels["pinion_y_acceleration"][i], ref_i.channels["pinion_y_acceleration"])
@@ -221,7 +221,7 @@ def main(quick: bool):
 
     def rms(k, solver=None):
         m = eqx.tree_at(lambda x: x.support_stiffness, model, model.support_stiffness * k)
-        a = simulate(m, duration, FS, steps_per_sample=2, jump_ts=jumps, channels=ACC, solver=solver)
+        a = simulate(m, duration, FS, 0.0, GridStepping(steps_per_sample=2, solver=solver, jump_ts=jumps), channels=ACC)
         return jnp.sqrt(jnp.mean(a.channels["pinion_y_acceleration"] ** 2))
 
     t_rev, _ = timed(jax.jit(jax.grad(rms)), 1.0)

@@ -4,7 +4,7 @@ Xu–Kahraman friction) sampled at 51.2 kHz, jgear against scipy ``solve_ivp`` o
 Side by side, each with the max |difference| of the dynamic mesh force and of the housing y acceleration against a
 reference (jgear, Tsit5 on the jump-aligned grid with 8 steps per sample):
 
-* jgear Tsit5 on the jump-aligned grid, 2 steps per sample (``steps_per_sample=2``; explicit, no error control);
+* jgear Tsit5 on the jump-aligned grid, 2 steps per sample (``GridStepping``; explicit, no error control);
 * jgear Kvaerno5 (implicit, stiff-capable) with a PID controller (rtol 1e-6, atol 1e-9), told the jump times;
 * scipy ``solve_ivp`` Radau and LSODA (rtol 1e-6, atol 1e-9) with the model's jitted right-hand side and jitted
   Jacobian (``jax.jacfwd``) called from scipy, one call per evaluation.
@@ -33,7 +33,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import jgear  # noqa: F401  (float64)
-from jgear.dynamics import aligned_grid, helical_example_system, simulate
+from jgear.dynamics import AdaptiveStepping, GridStepping, aligned_grid, helical_example_system, simulate
 from jgear.dynamics._mesh_interface import prepare
 
 FS = 51200.0
@@ -64,7 +64,8 @@ def main():
 
     def grid_run(steps):
         grid = aligned_grid(ts, FS, steps, jumps)
-        return eqx.filter_jit(lambda m: simulate(m, a.duration, FS, solver=diffrax.Tsit5(), grid=grid, channels=CH))
+        stepping = GridStepping(grid=grid, solver=diffrax.Tsit5())
+        return eqx.filter_jit(lambda m: simulate(m, a.duration, FS, 0.0, stepping, channels=CH))
 
     _, ref = timed(grid_run(8), model)
     ref = {k: np.asarray(v) for k, v in ref.channels.items()}
@@ -81,8 +82,8 @@ def main():
     row("jgear Tsit5, jump-aligned grid, 2/sample", sec, r.channels, int(r.steps))
     if not a.skip_kvaerno:
         ctrl = diffrax.PIDController(rtol=1e-6, atol=1e-9, dtmin=1e-12)
-        run = eqx.filter_jit(lambda m: simulate(m, a.duration, FS, solver=diffrax.Kvaerno5(), stepsize_controller=ctrl,
-                                                jump_ts=jumps, channels=CH, max_steps=64 * n + 4096))
+        kvaerno = AdaptiveStepping(solver=diffrax.Kvaerno5(), controller=ctrl, jump_ts=jumps, max_steps=64 * n + 4096)
+        run = eqx.filter_jit(lambda m: simulate(m, a.duration, FS, stepping=kvaerno, channels=CH))
         sec, r = timed(run, model)
         row("jgear Kvaerno5 + PID (rtol 1e-6), jump_ts", sec, r.channels, int(r.steps))
     if not a.skip_scipy:

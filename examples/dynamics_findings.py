@@ -25,14 +25,16 @@ import numpy as np
 
 import jgear
 from jgear.dynamics import (
+    AdaptiveStepping,
     BendingTorsionPair,
+    FourierGearError,
     MeshInterface,
     boiler_feed_pump,
     simulate,
     two_inertia_pair,
     two_stage_train,
 )
-from jgear.faults import FourierGearError, ProfileError, RectangularPit, RootCrack
+from jgear.faults import ProfileError, RectangularPit, RootCrack
 from jgear.stiffness import MeshStiffness, tabulate
 
 FS = 51200.0
@@ -123,7 +125,7 @@ def two_stage_finding(revolutions=2):
 
 def boiler_feed_pump_finding(rtol_steps=400_000):
     fs, hunt = 45 * 128.0, 113 / 45.0  # the response repeats every 113 turns of gear 2: every line on a bin
-    run = eqx.filter_jit(lambda m: simulate(m, hunt, fs, transient=1.0, max_steps=rtol_steps))
+    run = eqx.filter_jit(lambda m: simulate(m, hunt, fs, 1.0, AdaptiveStepping(max_steps=rtol_steps)))
     out = {}
     for parametric in (True, False):
         r = run(boiler_feed_pump("constraint", parametric)).channels

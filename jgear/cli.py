@@ -12,8 +12,6 @@ import numpy as np
 from ._members import MEMBERS
 from .errors import JGearError
 
-MAX_PER_PITCH = 4096  # stiffness positions per mesh period (a revolution of z1 * 4096 points at most)
-
 
 def _outputs(args, **options):
     """The command's outputs {option: path} (those given), checked before any work: see :class:`jgear.io.Outputs`."""
@@ -25,58 +23,32 @@ def _outputs(args, **options):
 
 
 def cmd_stiffness(args) -> int:
-    import jax
+    """One revolution of the case's mesh stiffness as CSV (:func:`jgear.case.stiffness_files`)."""
+    from .case import stiffness_files
 
-    from .case import build_mesh, first_faulty_turn, load_case
-    from .io import write_csv
-    from .plotting import plot_mesh_stiffness
-
-    if not 2 <= args.per_pitch <= MAX_PER_PITCH:
-        raise JGearError(f"--per-pitch: must be an integer in [2, {MAX_PER_PITCH}], got {args.per_pitch}")
-    outputs = _outputs(args, **{"--out": args.out, "--plot": args.plot})
-    case = load_case(args.case)
-    mesh, faults = build_mesh(case)
-    turn = first_faulty_turn(case, faults)
-
-    def run(m):
-        theta, k, pairs = m.revolution(args.per_pitch, turn)
-        te = m.loaded_contact(theta).approach if m.deviations else None
-        return theta, k, pairs, te, m.mean()
-
-    theta, k, pairs, te, mean = jax.jit(run)(mesh)
-    theta, k, pairs, mean = np.degrees(np.asarray(theta)), np.asarray(k), np.asarray(pairs), float(mean)
-    columns = {"pinion_angle_deg": theta, "mesh_stiffness": k, "pairs_in_contact": pairs}
-    if te is not None:
-        columns["static_transmission_error"] = np.asarray(te)
-    if not all(np.all(np.isfinite(v)) for v in columns.values()):
-        raise JGearError(f"{args.case}: the stiffness computation gave non-finite values; nothing written")
-    with outputs:
-        write_csv(outputs.path("--out"), columns, {"pairs_in_contact": "%d"})
-        if args.plot:
-            plot_mesh_stiffness(theta, k, pairs, outputs.path("--plot"), title=Path(args.case).name, mean=mean)
-    kinds = ", ".join(type(f).__name__ for f in faults) or "healthy"
-    print(f"wrote {args.out}: {k.size} positions ({kinds}), mean {mean:.4e} N/m, min {k.min():.4e}, max {k.max():.4e}")
-    if len(faults) > len(mesh.faults):
+    r = stiffness_files(args.case, args.out, args.per_pitch, args.plot, where="--")
+    k = r.stiffness
+    kinds = ", ".join(type(f).__name__ for f in r.faults.in_case_order()) or "healthy"
+    print(f"wrote {args.out}: {k.size} positions ({kinds}), mean {r.mean:.4e} N/m, min {k.min():.4e}, "
+          f"max {k.max():.4e}")
+    if r.faults.gear_errors:
         print("note: gear errors (eccentricity, spacing, mesh harmonic) excite the transmission error, "
               "not the stiffness")
     return 0
 
 
 def cmd_simulate(args) -> int:
-    """The response of the case's 6-DOF model as an acquisition system records it: solved on the jump-aligned grid at
-    an oversampled rate, anti-alias filtered (linear phase) and decimated (jgear.signals.AcquisitionPlan, the chain
-    of the sweep and the demo); ``--raw``: the sampled channels, no filter; ``--solver adaptive``: the reference
-    solver. The CSV's first line says what was applied."""
-    import math
+    """The response of the case's 6-DOF model as an acquisition system records it (:func:`jgear.case.simulate_files`:
+    the jump-aligned grid at an oversampled rate, anti-alias filtered and decimated; ``--raw``: the sampled channels;
+    ``--solver adaptive``: the reference solver)."""
+    from .case import simulate_files
 
-    for option, v in (("--duration", args.duration), ("--sample-rate", args.sample_rate)):
-        if not (math.isfinite(v) and v > 0):
-            raise JGearError(f"{option}: must be a finite number > 0, got {v:g}")
-    if args.transient is not None and not (math.isfinite(args.transient) and args.transient >= 0):
-        raise JGearError(f"--transient: must be a finite number >= 0, got {args.transient:g}")
-    outputs = _outputs(args, **{"--out": args.out, "--plot": args.plot})
     with _cache_every_program():
-        return _simulate(args, outputs)
+        r = simulate_files(args.case, args.out, args.duration, args.sample_rate, args.transient, raw=args.raw,
+                           solver=args.solver, plot=args.plot, where="--")
+    print(f"wrote {args.out}: {r.samples} samples at {r.sample_rate:g} Hz ({r.kind}), f_m = {r.mesh_frequency:.2f} Hz, "
+          f"RMS pinion y acceleration {r.rms_pinion_acceleration:.4g} m/s^2, {r.steps} solver steps")
+    return 0
 
 
 @contextlib.contextmanager
@@ -97,168 +69,14 @@ def _cache_every_program():
         jax.config.update("jax_persistent_cache_min_compile_time_secs", before)
 
 
-def _simulate(args, outputs) -> int:
-    """:func:`cmd_simulate` after its option checks."""
-    import equinox as eqx
-
-    from .case import build_mesh, build_model, load_case
-    from .io import stage, write_csv
-    from .signals import PASSBAND, AcquisitionPlan, oversampling_factor
-    from .signals._acquisition import tabulate_and_prepare
-
-    case = load_case(args.case)
-    mesh, faults = build_mesh(case)  # every input is checked before the first progress line
-
-    def build(table):
-        # the operating speed static (a Python float): the record's checks are done here, so the compiled programs
-        # hold no error callback and JAX's persistent compilation cache can keep them for the next run
-        model = build_model(case, mesh, faults, table=table)
-        return eqx.tree_at(lambda m: m.speed, model, float(model.speed))
-
-    # two small programs compiled at once: the stiffness table, then the mean stiffness, the static equilibrium and
-    # the highest natural frequency of the model built on it
-    model, y0, f_max = tabulate_and_prepare(mesh, build)
-    fm = float(model.mesh_frequency)
-    rpm = float(case.operating["pinion_speed_rpm"])
-    at = f"f_m = {fm:.6g} Hz at operating.pinion_speed_rpm = {rpm:g}"
-    if args.duration < 1.0 / fm:
-        raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s; {at}), got "
-                         f"{args.duration:g}")
-    # the filtered record keeps the mesh frequency inside the filter's flat band (0.42 fs)
-    least = 2.0 * fm if args.raw else fm / PASSBAND
-    if args.sample_rate < least:
-        band = "" if args.raw else " and inside the anti-alias filter's flat band (f_m / 0.42)"
-        raise JGearError(f"--sample-rate: must be at least twice the mesh frequency{band}: {least:.6g} Hz ({at}), "
-                         f"got {args.sample_rate:g}")
-    transient = args.transient if args.transient is not None or not args.raw else 0.0
-    stage("choosing the oversampling from the model's highest natural frequency" if not args.raw else
-          "choosing the solver steps from the model's highest natural frequency")
-    factor = oversampling_factor(model, args.sample_rate, f_max=f_max)
-    plan = AcquisitionPlan(model, args.duration, args.sample_rate, transient, raw=args.raw, factor=factor, where="--")
-    stage(f"solving {plan.n_int} samples at {plan.rate:g} Hz ({args.solver} solver; compiling first)")
-    try:  # the solve and the acquisition chain: two programs compiled at once
-        if args.solver == "adaptive":
-            run = plan.compile(model, jump_ts=plan.jump_times(model), throw=False, y0=y0)
-        else:
-            run = plan.compile(model, plan.grid(model), throw=False, y0=y0)
-        record = run()
-        result = int(record.result)
-    except JGearError:
-        raise
-    except Exception as e:  # e.g. a step budget or memory failure
-        raise JGearError(f"{args.case}: the solver failed ({str(e).splitlines()[0]}); nothing written") from None
-    if result != 0:  # 0: diffrax's RESULTS.successful
-        raise JGearError(f"{args.case}: the solver failed (diffrax result code {result}: a step too large or a "
-                         f"non-finite state); nothing written")
-    stage("writing")
-    columns = {"time": np.asarray(record.time)}
-    columns.update({k: np.asarray(v) for k, v in record.channels.items()})
-    if not all(np.all(np.isfinite(v)) for v in columns.values()):
-        raise JGearError(f"{args.case}: the response has non-finite values; nothing written")
-    with outputs:
-        write_csv(outputs.path("--out"), columns, comment=plan.describe(adaptive=args.solver == "adaptive"))
-        if args.plot:
-            from .plotting import plot_response
-
-            f_p = fm / case.pair.teeth[0]
-            plot_response({Path(args.case).name: (columns["time"], columns["dte"])}, args.sample_rate, fm, f_p,
-                          outputs.path("--plot"))
-    rms = float(np.sqrt(np.mean(columns["pinion_y_acceleration"] ** 2)))
-    kind = "raw sampled channels" if args.raw else f"oversampled x{plan.factor}, anti-alias filtered"
-    print(f"wrote {args.out}: {columns['time'].size} samples at {args.sample_rate:g} Hz ({kind}), f_m = {fm:.2f} Hz, "
-          f"RMS pinion y acceleration {rms:.4g} m/s^2, {int(record.steps)} solver steps")
-    return 0
-
-
 def cmd_update(args) -> int:
-    """Fit the support of one member to measured FRFs and write the updated case."""
-    import tomllib
+    """Fit the support of one member to measured FRFs and write the updated case (``updating.update_files``)."""
+    from .updating import update_files
 
-    import equinox as eqx
-    import jax.numpy as jnp
-
-    from .case import build_mesh, build_model, load_case, support_matrices
-    from .io import stage
-    from .updating import MeasuredFRF, SupportParams, fit_support_jit, read_frf
-    from .updating._case_update import updated_case_text
-    from .updating._report import natural_frequencies, plot_frfs, plot_spectra, report_markdown, response_spectra
-
-    m = MEMBERS.index(args.member)
-    if args.bearings < 1:
-        raise JGearError(f"--bearings: must be >= 1, got {args.bearings}")
-    if args.mass is not None and not args.mass > 0:
-        raise JGearError(f"--mass: must be > 0, got {args.mass}")
-    names = {"--out": args.out}
-    if args.report:
-        report = Path(args.report)
-        figures = {"frf": f"{report.stem}_frf.png", "spectrum": f"{report.stem}_spectrum.png"}
-        names.update({"--report": report, "the FRF figure": report.parent / figures["frf"],
-                      "the spectrum figure": report.parent / figures["spectrum"]})
-    outputs = _outputs(args, **names)
-    case = load_case(args.case)
-    measured = read_frf(args.frf)
-    mesh, faults = build_mesh(case)
-    model = build_model(case, mesh, faults)
-    if args.report:
-        fm = float(model.mesh_frequency)
-        _check_record_options(args, fm)
-    n = args.bearings
-    mass = float(model.mass[m]) if args.mass is None else args.mass
-    guess = SupportParams(model.support_stiffness[m] / n, model.support_damping[m] / n, mass, n)
-    unnamed = MeasuredFRF(measured.frequency, measured.frf, measured.weight, measured.coherence)  # one compilation
-    stage(f"fitting the {args.member} support to {Path(args.frf).name} ({args.method})")
-    fit = fit_support_jit(unnamed, guess, method=args.method)
-    values = np.asarray(fit.values)
-    if not np.all(np.isfinite(values)) or not bool(fit.converged):
-        raise JGearError(f"{args.frf}: the {args.method} fit did not converge ({int(fit.steps)} steps); "
-                         "nothing written")
-    stiffness, damping = np.array(model.support_stiffness), np.array(model.support_damping)
-    stiffness[m], damping[m] = np.asarray(fit.params.total_stiffness()), np.asarray(fit.params.total_damping())
-    note = (f"support of the {args.member} identified by jgear update from {Path(args.frf).name} "
-            f"({n} bearings x per-bearing values)")
-    text = updated_case_text(Path(args.case).read_text(), {"stiffness": stiffness, "damping": damping}, note)
-    table = tomllib.loads(text).get("support", {})
-    support_matrices(table, "stiffness"), support_matrices(table, "damping")  # the new case must build
-    spectra = modes = None
-    if args.report:
-        stage("simulating the model before and after the update for the report")
-        after = eqx.tree_at(lambda mm: (mm.support_stiffness, mm.support_damping), model,
-                            (jnp.asarray(stiffness), jnp.asarray(damping)))
-        channel = f"{args.member}_y_acceleration"
-        spectra = response_spectra({"before": model, "after": after}, args.duration, args.sample_rate,
-                                   args.transient, channel)
-        modes = natural_frequencies({"before": model, "after": after})
-    with outputs:
-        outputs.path("--out").write_text(text)
-        if args.report:
-            plot_frfs(outputs.path("the FRF figure"), measured, guess, fit.params)
-            plot_spectra(outputs.path("the spectrum figure"), spectra, float(model.mesh_frequency), channel)
-            title = f"Support update of the {args.member}: {Path(args.case).name}"
-            outputs.path("--report").write_text(report_markdown(title, measured, fit, args.method,
-                                                                {"stiffness": stiffness, "damping": damping}, figures,
-                                                                modes, spectra, channel))
-    rows = {r["name"]: r for r in fit.table()}
-    summary = ", ".join(f"{k} {rows[k]['value']:.4g} [{rows[k]['lower']:.4g}, {rows[k]['upper']:.4g}]"
-                        for k in ("k_xx", "k_yy", "c_xx", "c_yy"))
-    print(f"wrote {args.out}: {args.member} support per bearing (95 % intervals) {summary}; FRF error "
-          f"{float(fit.initial_error):.3g} -> {float(fit.error):.3g}"
-          + (f"; report {args.report}" if args.report else ""))
+    r = update_files(args.case, args.frf, args.out, args.member, args.bearings, args.mass, args.method, args.report,
+                     args.duration, args.sample_rate, args.transient, where="--")
+    print(f"wrote {args.out}: {args.member} {r.summary()}" + (f"; report {args.report}" if args.report else ""))
     return 0
-
-
-def _check_record_options(args, fm: float) -> None:
-    """--duration, --sample-rate and --transient of a simulated record, checked where they enter."""
-    for option, v in (("--duration", args.duration), ("--sample-rate", args.sample_rate),
-                      ("--transient", args.transient)):
-        if not np.isfinite(v):
-            raise JGearError(f"{option}: must be a finite number, got {v:g}")
-    if not args.transient >= 0:
-        raise JGearError(f"--transient: must be >= 0 s, got {args.transient:g}")
-    if not args.duration >= 1.0 / fm:
-        raise JGearError(f"--duration: must be at least one mesh period ({1.0 / fm:.4g} s), got {args.duration:g}")
-    if not args.sample_rate >= 2.0 * fm:
-        raise JGearError(f"--sample-rate: must be at least twice the mesh frequency ({2 * fm:.4g} Hz at this "
-                         f"speed), got {args.sample_rate:g}")
 
 
 def cmd_diagnose(args) -> int:

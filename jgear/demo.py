@@ -110,7 +110,7 @@ def run_demo(out: Path, per_pitch: int = 64, record_duration: float = 0.5) -> di
     z1, z2 = pair.teeth
     # the dynamic response of the cylindrical-gear fault study's 6-DOF model, healthy and cracked, over four pinion
     # revolutions
-    from .case import build_model
+    from .case import CaseFaults, build_model
     from .plotting import plot_response
     from .signals import acquire
 
@@ -119,7 +119,7 @@ def run_demo(out: Path, per_pitch: int = 64, record_duration: float = 0.5) -> di
     f_p = float(case.operating.get("pinion_speed_rpm", 1500.0)) / 60.0
     responses, rms = {}, {}
     for name, m in (("healthy", mesh), ("1.5 mm crack", cracked)):  # records as an acquisition chain gives them
-        r, _ = acquire(build_model(case, m, []), 4.0 / f_p, fs, transient=0.02,
+        r, _ = acquire(build_model(case, m, CaseFaults()), 4.0 / f_p, fs, transient=0.02,
                        channels=("dte", "pinion_y_acceleration"))
         responses[name] = (r.time, r.channels["dte"])
         rms[name] = float(np.sqrt(np.mean(np.asarray(r.channels["pinion_y_acceleration"]) ** 2)))

@@ -217,3 +217,23 @@ def test_compliance_and_demo_outputs_are_checked_first(tmp_path, capsys):
     (tmp_path / "afile").write_text("x")
     _bad(capsys, ["demo", "--out", tmp_path / "afile"], "--out", "is a file")
     _nothing_written(tmp_path, "case.toml", "adir", "afile")
+
+
+def test_the_library_functions_behind_the_commands_name_their_parameters(tmp_path):
+    """The commands are thin shells over library functions (``stiffness_files``, ``simulate_files``,
+    ``update_files``): called from Python, their errors name the parameters; the command line names its options."""
+    from jgear.case import simulate_files, stiffness_files
+    from jgear.errors import JGearError
+    from jgear.updating import update_files
+
+    case = _case(tmp_path)
+    out = tmp_path / "out.csv"
+    for call, words in ((lambda: stiffness_files(case, out, per_pitch=1), "per_pitch: must be an integer"),
+                        (lambda: simulate_files(case, out, duration=-1.0), "duration: must be a finite number > 0"),
+                        (lambda: simulate_files(case, out, 0.01, sample_rate=0.0), "sample_rate: must be"),
+                        (lambda: update_files(case, case, out, bearings=0), "bearings: must be >= 1"),
+                        (lambda: update_files(case, case, out, member="idler"), "member: one of pinion, gear")):
+        with pytest.raises(JGearError, match=words):
+            call()
+    assert main(["simulate", str(case), "--out", str(out), "--duration", "0.01", "--sample-rate", "0"]) == 2
+    _nothing_written(tmp_path, "case.toml")

@@ -2,8 +2,9 @@
 
 - the centre-distance modulation of the mesh is the table at zero and delays the engagement by the shift;
 - the measured features read a known periodic signal (amplitude, phase referred to t = 0, noise variance);
-- the derivative-based fit (Levenberg–Marquardt with forward-mode Jacobians through the solver) sits at the minimum
-  a grid search over the same loss finds, and optax L-BFGS on the same loss agrees;
+- the derivative-based fit (optimistix Levenberg–Marquardt with forward-mode Jacobians through the solver) sits at
+  the minimum a grid search over the same loss finds, and optax L-BFGS on the same loss agrees; the optimisers see
+  the problem's own residual, Jacobian and gradient;
 - a user-written candidate (one class) runs through the search.
 The hidden-effect cases from the independent truth are in tests/test_discovery_hidden.py.
 """
@@ -15,15 +16,16 @@ import math
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from jgear.case import example_case_path, load_case
 from jgear.discovery import AbstractCandidate, Settings, ToothCrack, measure
+from jgear.discovery._fit import HostResidual, Problem
 from jgear.discovery._model import Data, build_simulator
 from jgear.discovery._record import Record
-from jgear.discovery._search import Problem
 
 RPM = 3300.0  # a fast operating point: short simulated revolutions
 FS = 51200.0
@@ -36,8 +38,7 @@ def _case(rpm=RPM, faults=()):
 
 def test_modulated_mesh_is_the_table_at_zero_and_delays_engagement():
     from jgear.case import build_mesh
-    from jgear.dynamics import ModulatedMesh
-    from jgear.faults import FourierGearError
+    from jgear.dynamics import FourierGearError, ModulatedMesh
     from jgear.stiffness import tabulate
 
     table = tabulate(build_mesh(_case())[0])
@@ -89,7 +90,7 @@ def _crack_record(depth=1.3e-3, tooth=2, duration=0.25, snr_db=30.0):
     """A record from jgear's own model (the test of the fit is about the optimiser, not about the model)."""
     from jgear import signals
     from jgear.case import build_mesh, build_model
-    from jgear.dynamics import simulate
+    from jgear.dynamics import GridStepping, simulate
 
     case = _case(faults=[{"kind": "crack", "member": "pinion", "tooth": tooth, "depth": depth}])
     mesh, faults = build_mesh(case)
@@ -97,7 +98,7 @@ def _crack_record(depth=1.3e-3, tooth=2, duration=0.25, snr_db=30.0):
     R = 4
     filt = signals.acquisition_filter(FS, R, 2)
     n = int(duration * FS)
-    r = simulate(model, (R * (n - 1) + filt.size) / (R * FS), R * FS, 0.03, steps_per_sample=1,
+    r = simulate(model, (R * (n - 1) + filt.size) / (R * FS), R * FS, 0.03, GridStepping(steps_per_sample=1),
                  channels=("pinion_y_displacement",))
     x = np.asarray(signals.decimate(r.channels["pinion_y_displacement"], filt, R))
     x = x + np.random.default_rng(3).normal(size=x.size) * np.std(x) * 10 ** (-snr_db / 20)
@@ -130,6 +131,28 @@ def test_gradient_fit_matches_a_grid_search(crack_problem):
     a, b, c = np.polyfit(grid[j - 1: j + 2], losses[j - 1: j + 2], 2)
     assert -b / (2 * a) == pytest.approx(u[0], abs=0.01)  # the grid's parabolic minimum within 10 µm
     assert loss * prob.data.size == pytest.approx(float(prob.residual(cand, x, 2) @ prob.residual(cand, x, 2)))
+    # optax L-BFGS (the updating's) on the mean square of the same residual reaches the same minimum
+    u2, _, loss2, _ = prob.fit(cand, np.array([0.8]), np.zeros(2), 2, steps=40, method="lbfgs")
+    assert u2[0] == pytest.approx(u[0], abs=0.01) and loss2 == pytest.approx(loss, rel=1e-3)
+
+
+@pytest.mark.slow  # compiles the crack library's Jacobian (shared with the grid-search test above)
+def test_the_optimisers_see_the_problems_residual_and_jacobian(crack_problem):
+    """The fit hands the host residual and Jacobian to the shared optimisers as one JAX function: its value, its
+    forward-mode Jacobian and the reverse-mode gradient of its mean square are the problem's own."""
+    prob, cand = crack_problem
+    x = np.array([1.2, 0.1, -0.2])
+    y = np.zeros(prob.n_tangents)
+    y[:x.size] = x
+    args = (jnp.asarray(prob.candidates.index(cand)), jnp.asarray(2.0), jnp.asarray(x.size))
+    fun = HostResidual(prob)
+    r, jac = prob.residual(cand, x, 2), prob.jacobian(cand, x, 2)
+    np.testing.assert_array_equal(np.asarray(fun(jnp.asarray(y), args)), r)
+    full = np.asarray(jax.jacfwd(fun)(jnp.asarray(y), args))
+    np.testing.assert_allclose(full[:, :x.size], jac, rtol=1e-12, atol=1e-12 * np.abs(jac).max())
+    assert np.all(full[:, x.size:] == 0)  # the padded coordinates move nothing
+    grad = np.asarray(jax.grad(lambda v: 0.5 * jnp.mean(fun(v, args) ** 2))(jnp.asarray(y)))
+    np.testing.assert_allclose(grad[:x.size], jac.T @ r / r.size, rtol=1e-10)
 
 
 class MeshHarmonicError(AbstractCandidate):
@@ -140,7 +163,7 @@ class MeshHarmonicError(AbstractCandidate):
     names: ClassVar[tuple[str, ...]] = ("cosine", "sine")
 
     def extend(self, sim, model, u):
-        from jgear.faults import FourierGearError
+        from jgear.dynamics import FourierGearError
 
         z = sim.teeth[0]
         te = FourierGearError("pinion", (z, z), 1e-6 * jnp.stack([u[0], u[1]]), jnp.array([0.0, 0.5 * math.pi]))

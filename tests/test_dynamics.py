@@ -9,7 +9,15 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, TorsionalPair, backlash, simulate
+from jgear.dynamics import (
+    AdaptiveStepping,
+    BendingTorsionPair,
+    ConstantStiffness,
+    MeshInterface,
+    TorsionalPair,
+    backlash,
+    simulate,
+)
 from jgear.stiffness import MeshStiffness, tabulate
 
 J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
@@ -180,7 +188,7 @@ def test_batch_equals_loop_and_gradient_matches_finite_differences(pair_23_84):
         model = eqx.tree_at(lambda m: (m.mesh.stiffness, m.support_stiffness), base,
                             (tabulate(mesh), base.support_stiffness * k_support))
         tight = diffrax.PIDController(rtol=1e-11, atol=1e-16)  # finite differences need the solver far below h
-        a = simulate(model, 0.004, 25600.0, stepsize_controller=tight).channels["pinion_y_acceleration"]
+        a = simulate(model, 0.004, 25600.0, 0.0, AdaptiveStepping(controller=tight)).channels["pinion_y_acceleration"]
         return jnp.sqrt(jnp.mean(a**2))
 
     batch = jax.jit(jax.vmap(rms, in_axes=(0, None)))(depths, 1.0)

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear.faults import FourierGearError, eccentricity, mesh_harmonic, spacing_errors
+from jgear.dynamics import FourierGearError, eccentricity, mesh_harmonic, spacing_errors
 
 
 def test_spacing_error_coefficients_are_those_of_the_step_function():

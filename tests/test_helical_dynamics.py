@@ -17,6 +17,7 @@ import pytest
 
 from jgear.dynamics import (
     ConstantStiffness,
+    GridStepping,
     HelicalHousingSystem,
     MeshInterface,
     MixedEHLFriction,
@@ -56,7 +57,7 @@ def batch():
     ts = TRANSIENT + np.arange(n) / FS
     grid = aligned_grid(ts, FS, 2, models[0].jump_times(TRANSIENT + n / FS))
     run = eqx.filter_jit(eqx.filter_vmap(
-        lambda m: simulate(m, DURATION, FS, TRANSIENT, solver=diffrax.Tsit5(), grid=grid)))
+        lambda m: simulate(m, DURATION, FS, TRANSIENT, GridStepping(grid=grid, solver=diffrax.Tsit5()))))
     r = run(model)
     return models, {k: np.asarray(v) for k, v in r.channels.items()}, np.asarray(r.time[0])
 

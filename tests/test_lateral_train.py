@@ -15,15 +15,17 @@ from jgear.case import build_train
 from jgear.dynamics import (
     BendingTorsionPair,
     ConstantStiffness,
+    GridStepping,
     Housing,
     LateralTorsionalTrain,
     MeshInterface,
     MeshStage,
+    eccentricity,
+    mesh_harmonic,
     natural_frequencies,
     simulate,
 )
 from jgear.errors import CaseError, JGearError
-from jgear.faults import eccentricity, mesh_harmonic
 from jgear.stiffness import AbstractMeshStiffness, MeshStiffness, tabulate
 
 SPEED = 2400 * 2 * math.pi / 60  # input, rad/s
@@ -125,8 +127,8 @@ def test_mean_mesh_forces_equal_the_torque_balance():
     np.testing.assert_allclose(model.mesh_frequencies, [1280.0, 640.0], rtol=1e-13)
     period = 1 / 640.0
     jumps = model.jump_times(0.07 + 8 * period)  # none: the meshes are smooth
-    r = eqx.filter_jit(lambda m: simulate(m, 8 * period, 640.0 * 64, transient=0.07, steps_per_sample=2,
-                                          jump_ts=jumps))(model)
+    r = eqx.filter_jit(lambda m: simulate(m, 8 * period, 640.0 * 64, transient=0.07,
+                                          stepping=GridStepping(steps_per_sample=2, jump_ts=jumps)))(model)
     t1 = 15.0
     t2 = t1 * RB[0][1] / RB[0][0]
     expected = (t1 / RB[0][0], t2 / RB[1][0])
@@ -160,7 +162,8 @@ def test_one_stage_train_reproduces_the_six_dof_pair(pair_23_84):
     duration = 6 / float(pair.mesh_frequency)
     jumps = pair.jump_times(duration)
     np.testing.assert_array_equal(train.jump_times(duration), jumps)
-    run = eqx.filter_jit(lambda m, y: simulate(m, duration, 40960.0, y0=y, steps_per_sample=2, jump_ts=jumps))
+    on_grid = GridStepping(steps_per_sample=2, jump_ts=jumps)
+    run = eqx.filter_jit(lambda m, y: simulate(m, duration, 40960.0, stepping=on_grid, y0=y))
     a, b = run(pair, y0), run(train, y0 * flip)
     pairs = [("dte", "stage1_dte", 1), ("dynamic_mesh_force", "stage1_mesh_force", 1),
              ("pinion_x_displacement", "shaft_input_x_displacement", 1),
@@ -186,7 +189,7 @@ def test_jit_vmap_and_grad_wrt_a_bearing_stiffness():
 
     def rms(kb):
         model = eqx.tree_at(lambda m: m.bearing_stiffness, base, base.bearing_stiffness.at[0].set(kb * jnp.eye(2)))
-        r = simulate(model, 2e-3, 40960.0, transient=2e-3, steps_per_sample=2)
+        r = simulate(model, 2e-3, 40960.0, transient=2e-3, stepping=GridStepping(steps_per_sample=2))
         return jnp.sqrt(jnp.mean(r.channels["housing_input_y_acceleration"] ** 2))
 
     kb, h = 1e8, 1e4
@@ -228,8 +231,8 @@ def test_build_train_from_gear_pairs():
     names = ("housing_input_y_acceleration", "housing_idler_x_acceleration", "housing_output_y_acceleration",
              "stage2_mesh_force", "stage2_dte")
     jumps = model.jump_times(2.1e-3)
-    rec = eqx.filter_jit(lambda m: simulate(m, 2e-3, 51200.0, steps_per_sample=2, jump_ts=jumps, channels=names))(
-        model)
+    rec = eqx.filter_jit(lambda m: simulate(m, 2e-3, 51200.0, stepping=GridStepping(steps_per_sample=2, jump_ts=jumps),
+                                    channels=names))(model)
     assert all(bool(jnp.all(jnp.isfinite(v))) for v in rec.channels.values())
     assert float(jnp.std(rec.channels["housing_output_y_acceleration"])) > 0.0
 

@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 
 import jgear
-from jgear.dynamics import ConstantStiffness, MeshInterface, TorsionalPair, simulate
+from jgear.dynamics import AdaptiveStepping, ConstantStiffness, MeshInterface, TorsionalPair, mesh_harmonic, simulate
 from jgear.dynamics._periodic import orbit_response, periodic_orbit, poincare_section, speed_sweep, state_scale
 from jgear.errors import JGearError
-from jgear.faults import mesh_harmonic
 from jgear.stiffness import AbstractMeshStiffness, MeshStiffness, tabulate
 
 J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
@@ -104,8 +103,8 @@ def test_shooting_equals_the_end_of_a_long_transient(tvms_model, tvms_orbit):
     assert bool(orbit.ok) and float(orbit.residual) < 1e-9 and bool(orbit.stable)
     fm = float(model.mesh_frequency)
     tight = diffrax.PIDController(rtol=1e-11, atol=1e-17)
-    r = eqx.filter_jit(lambda m: simulate(m, 1 / fm, 64 * fm, transient=6 / fm, stepsize_controller=tight,
-                                          max_steps=20000))(model)
+    r = eqx.filter_jit(lambda m: simulate(m, 1 / fm, 64 * fm, transient=6 / fm,
+                                          stepping=AdaptiveStepping(controller=tight, max_steps=20000)))(model)
     assert bool(r.ok)
     end = np.array([r.channels["dte"][0], r.channels["dte_velocity"][0]])  # = (x, ẋ) without gear errors
     s = np.asarray(state_scale(model))

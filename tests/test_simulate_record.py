@@ -210,7 +210,7 @@ def test_plot_transforms_the_largest_whole_number_of_pinion_revolutions(tmp_path
     assert (tmp_path / "r.png").stat().st_size > 1000
 
 
-# ---- the fast path of the record (issue #18: `jgear simulate` under 10 s cold) -------------------------------------
+# ---- the fast path of the record (`jgear simulate --duration 1` in under 10 s cold) ---------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -230,7 +230,7 @@ def test_sampled_mesh_solve_is_diffrax_steps_with_friction_backlash_and_a_crack(
     import jax
 
     import jgear
-    from jgear.dynamics import BendingTorsionPair, MeshInterface, _fixed_grid, simulate
+    from jgear.dynamics import BendingTorsionPair, GridStepping, MeshInterface, _fixed_grid, simulate
     from jgear.faults import RootCrack
     from jgear.stiffness import MeshStiffness, tabulate
 
@@ -240,7 +240,7 @@ def test_sampled_mesh_solve_is_diffrax_steps_with_friction_backlash_and_a_crack(
                                pair.base_radius, 1e8, 1e3, 20.0 / float(pair.base_radius[0]),
                                RPM * 2 * math.pi / 60, 0.05, 0.1, 23)
     jumps = model.jump_times(0.004 + 1 / FS)
-    run = lambda m: simulate(m, 0.004, FS, steps_per_sample=2, jump_ts=jumps).channels
+    run = lambda m: simulate(m, 0.004, FS, 0.0, GridStepping(steps_per_sample=2, jump_ts=jumps)).channels
     fast = jax.jit(run)(model)
     monkeypatch.setattr(_fixed_grid, "samples_mesh_in_time", lambda m: False)
     steps = jax.jit(run)(model)

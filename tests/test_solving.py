@@ -1,4 +1,4 @@
-"""Solving: jump times, the jump-aligned fixed grid, channel selection, bad input."""
+"""Solving: jump times, the jump-aligned fixed grid, the stepping objects, channel selection, bad input."""
 
 import math
 
@@ -9,7 +9,20 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jgear.dynamics import BendingTorsionPair, ConstantStiffness, MeshInterface, TorsionalPair, aligned_grid, simulate
+from jgear.dynamics import (
+    AdaptiveStepping,
+    BendingTorsionPair,
+    ConstantStiffness,
+    GridStepping,
+    MeshInterface,
+    TorsionalPair,
+    aligned_grid,
+    simulate,
+    stack_grids,
+)
+from jgear.dynamics._fixed_grid import solve_on_grid
+from jgear.dynamics._mesh_interface import prepare
+from jgear.dynamics._simulate import solve_states
 from jgear.errors import JGearError
 from jgear.faults import RootCrack
 from jgear.stiffness import MeshStiffness, tabulate
@@ -49,9 +62,12 @@ def test_jump_aligned_grid_matches_the_tight_adaptive_solution(pair_23_84):
     duration = 0.006
     jumps = model.jump_times(duration + 1 / FS)
     tight = diffrax.PIDController(rtol=1e-12, atol=1e-13, dtmin=1e-13)
-    ref = eqx.filter_jit(lambda m: simulate(m, duration, FS, stepsize_controller=tight, jump_ts=jumps))(model)
-    grid = eqx.filter_jit(lambda m: simulate(m, duration, FS, steps_per_sample=2, jump_ts=jumps))(model)
-    blind = eqx.filter_jit(lambda m: simulate(m, duration, FS, steps_per_sample=2, jump_ts=np.zeros(0)))(model)
+    ref = eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, AdaptiveStepping(controller=tight, jump_ts=jumps)))(
+        model)
+    grid = eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, GridStepping(steps_per_sample=2, jump_ts=jumps)))(
+        model)
+    blind = eqx.filter_jit(lambda m: simulate(m, duration, FS, 0.0, GridStepping(steps_per_sample=2,
+                                                                                  jump_ts=np.zeros(0))))(model)
     err = lambda r: float(np.sqrt(np.mean((np.asarray(r.channels["pinion_y_acceleration"])
                                            - np.asarray(ref.channels["pinion_y_acceleration"])) ** 2)
                                   / np.mean(np.asarray(ref.channels["pinion_y_acceleration"]) ** 2)))
@@ -78,8 +94,8 @@ def test_grid_batch_equals_loop_and_its_gradients_match_finite_differences(pair_
         mesh = eqx.tree_at(lambda m: m.faults[0].depth, mesh0, depth)
         model = eqx.tree_at(lambda m: (m.mesh.stiffness, m.support_stiffness, m.damping_ratio), base,
                             (tabulate(mesh), base.support_stiffness * k_support, zeta))
-        a = simulate(model, duration, FS, steps_per_sample=2, jump_ts=jumps,
-                     solver=solver).channels["pinion_y_acceleration"]
+        a = simulate(model, duration, FS, 0.0, GridStepping(steps_per_sample=2, solver=solver,
+                                                            jump_ts=jumps)).channels["pinion_y_acceleration"]
         return jnp.sqrt(jnp.mean(a**2))
 
     ps = jnp.array([[0.0, 1.0, 0.05], [1e-3, 1.0, 0.05], [2e-3, 1.0, 0.05]])
@@ -133,8 +149,6 @@ def test_simulate_rejects_bad_input(pair_23_84):
         simulate(model, 0.001, FS)
     with pytest.raises(JGearError, match="simulate.sample_rate: must exceed twice mesh harmonic 50"):
         simulate(model, 0.002, FS, harmonics=50)
-    with pytest.raises(JGearError, match="simulate.steps_per_sample"):
-        simulate(model, 0.002, FS, steps_per_sample=2, stepsize_controller=diffrax.PIDController(rtol=1e-6, atol=1e-9))
     # inside jit the operating point is traced: the check runs with the solve
     with pytest.raises(Exception, match="simulate.duration: must be at least one mesh period"):
         eqx.filter_jit(lambda m: simulate(m, 0.001, FS))(model)
@@ -150,3 +164,102 @@ def test_simulate_rejects_bad_input(pair_23_84):
         BendingTorsionPair(mesh, (0.22, 1.9), J, rb, 1e8, -1.0, 925.0, SPEED)
     with pytest.raises(JGearError, match="parametric"):
         BendingTorsionPair(mesh, (0.22, 1.9), J, rb, 1e8, 1e3, 925.0, SPEED, parametric=True).jump_times(0.01)
+
+
+# ---- the stepping objects --------------------------------------------------------------------------------------------
+
+
+def test_steppings_fill_in_their_defaults_for_the_record(pair_23_84):
+    """AdaptiveStepping(): Dopri8, PID at rtol 1e-8 / atol 1e-12, RecursiveCheckpointAdjoint, dt0 a quarter sample,
+    64 steps per sample + 4096; jump_ts clip the controller; StepTo takes no dt0. GridStepping(steps_per_sample):
+    the aligned grid of the record's samples and the model's jumps, with Dopri8 (nothing compiled)."""
+    model = prepare(_model(pair_23_84))
+    transient, n = 0.001, 128
+    a = AdaptiveStepping().for_record(model, transient, n, FS)
+    assert type(a.solver) is diffrax.Dopri8 and type(a.adjoint) is diffrax.RecursiveCheckpointAdjoint
+    assert type(a.controller) is diffrax.PIDController and (a.controller.rtol, a.controller.atol) == (1e-8, 1e-12)
+    assert (a.dt0, a.max_steps, a.jump_ts) == (0.25 / FS, 64 * n + 4096, None)
+    jumps = model.jump_times(transient + n / FS)
+    clipped = AdaptiveStepping(solver=diffrax.Tsit5(), jump_ts=jumps, dt0=1e-6, max_steps=10)
+    clipped = clipped.for_record(model, transient, n, FS)
+    assert type(clipped.controller) is diffrax.ClipStepSizeController and type(clipped.solver) is diffrax.Tsit5
+    np.testing.assert_array_equal(clipped.controller.jump_ts, jumps)
+    assert (clipped.dt0, clipped.max_steps) == (1e-6, 10)
+    assert clipped.for_record(model, transient, n, FS).controller is clipped.controller  # filled in once
+    step_to = AdaptiveStepping(controller=diffrax.StepTo(ts=jnp.linspace(0.0, transient + n / FS, 9)), dt0=1e-6)
+    assert step_to.for_record(model, transient, n, FS).dt0 is None
+    g = GridStepping(steps_per_sample=2).for_record(model, transient, n, FS)
+    expected = aligned_grid(transient + np.arange(n) / FS, FS, 2, jumps)
+    assert type(g.solver) is diffrax.Dopri8 and g.steps_per_sample is None
+    assert (g.grid.n_out, g.grid.n_pre) == (expected.n_out, expected.n_pre)
+    for x, y in zip(jax.tree_util.tree_leaves(g.grid), jax.tree_util.tree_leaves(expected)):
+        np.testing.assert_array_equal(x, y)
+    assert GridStepping(grid=expected).for_record(model, transient, n, FS).grid is expected
+
+
+@pytest.mark.slow  # ~30 s of compilation (vmapped adaptive and grid solves): the second tier
+def test_steppings_under_jit_and_vmap_equal_one_case_at_a_time(pair_23_84):
+    """GridStepping with one precomputed (traced) grid per case, vmapped over two speeds, and AdaptiveStepping
+    vmapped over two damping ratios with throw=False: each equals its cases solved one at a time; the grid solve is
+    the fixed-grid solver's own, bit for bit, also with the stepping passed into jit as an argument (a pytree)."""
+    model = _model(pair_23_84)
+    duration = 0.002
+    n = int(round(duration * FS))
+    speeds = jnp.array([SPEED, 1.1 * SPEED])
+    at = lambda s: eqx.tree_at(lambda m: m.speed, model, s)
+    grids = stack_grids([aligned_grid(np.arange(n) / FS, FS, 2, at(s).jump_times(duration + 1 / FS)) for s in speeds])
+    run = lambda s, g: simulate(at(s), duration, FS, 0.0, GridStepping(grid=g), throw=False,
+                                channels=("pinion_y_acceleration",))
+    batch = jax.jit(jax.vmap(run))(speeds, grids)
+    one = eqx.filter_jit(lambda m, stepping: solve_states(m, duration, FS, 0.0, stepping)[2:])
+    own = eqx.filter_jit(lambda m, g: (lambda p: solve_on_grid(p, p.initial_state(), g, diffrax.Dopri8())[0])(
+        prepare(m)))
+    for i, s in enumerate(speeds):
+        grid = jax.tree_util.tree_map(lambda x, i=i: x[i], grids)
+        ys, result, steps = one(at(s), GridStepping(grid=grid))
+        np.testing.assert_array_equal(ys, own(at(s), grid))
+        assert int(result) == 0 and int(steps) == int(grid.steps) == int(batch.steps[i])
+        acc = prepare(at(s)).channels(jnp.arange(n) / FS, ys)["pinion_y_acceleration"]
+        np.testing.assert_allclose(batch.channels["pinion_y_acceleration"][i], acc, rtol=1e-12,
+                                   atol=1e-12 * float(jnp.abs(acc).max()))
+    zetas = jnp.array([0.03, 0.08])
+    jumps = model.jump_times(duration + 1 / FS)
+    damped = lambda z: eqx.tree_at(lambda m: m.damping_ratio, model, z)
+    adaptive = lambda z: simulate(damped(z), duration, FS, 0.0, AdaptiveStepping(jump_ts=jumps), throw=False,
+                                  channels=("pinion_y_acceleration",))
+    batch = jax.jit(jax.vmap(adaptive))(zetas)
+    assert bool(jnp.all(batch.ok))
+    for i, z in enumerate(zetas):
+        r = jax.jit(adaptive)(z)
+        np.testing.assert_allclose(batch.channels["pinion_y_acceleration"][i], r.channels["pinion_y_acceleration"],
+                                   rtol=0, atol=1e-9 * float(jnp.abs(r.channels["pinion_y_acceleration"]).max()))
+
+
+def test_steppings_reject_what_does_not_fit(pair_23_84):
+    """A stepping is checked when it is made (one kind of step each: a fixed grid takes no controller by
+    construction) and against the record before the solve (nothing compiled)."""
+    model = _model(pair_23_84)
+    n = int(round(0.002 * FS))
+    jumps = model.jump_times(0.002 + 1 / FS)
+    grid = aligned_grid(np.arange(n) / FS, FS, 2, jumps)
+    with pytest.raises(JGearError, match=r"GridStepping.grid: give either steps_per_sample or a precomputed grid "
+                                         r"\(neither"):
+        GridStepping()
+    with pytest.raises(JGearError, match=r"GridStepping.grid: .*\(not both\)"):
+        GridStepping(steps_per_sample=2, grid=grid)
+    with pytest.raises(JGearError, match="GridStepping.jump_ts: a precomputed grid holds its jumps"):
+        GridStepping(grid=grid, jump_ts=jumps)
+    with pytest.raises(TypeError):
+        GridStepping(steps_per_sample=2, controller=diffrax.PIDController(rtol=1e-6, atol=1e-9))
+    with pytest.raises(JGearError, match="AdaptiveStepping.jump_ts: needs an adaptive step-size controller"):
+        AdaptiveStepping(controller=diffrax.StepTo(ts=jnp.linspace(0.0, 0.002, 9)), jump_ts=jumps)
+    with pytest.raises(JGearError, match="simulate.stepping: must be an AdaptiveStepping or a GridStepping"):
+        simulate(model, 0.002, FS, 0.0, diffrax.Tsit5())  # the old positional solver
+    with pytest.raises(JGearError, match="simulate.transient: got a stepping"):
+        simulate(model, 0.002, FS, AdaptiveStepping())
+    long = int(round(0.003 * FS))
+    with pytest.raises(JGearError, match=f"GridStepping.grid: made for {n} samples, the record has {long}"):
+        simulate(model, 0.003, FS, 0.0, GridStepping(grid=grid))
+    with pytest.raises(JGearError, match="GridStepping.jump_ts: the operating point is traced"):
+        jax.jit(lambda s: simulate(eqx.tree_at(lambda m: m.speed, model, s), 0.002, FS, 0.0,
+                                   GridStepping(steps_per_sample=2)))(SPEED)

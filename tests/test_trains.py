@@ -12,8 +12,10 @@ import pytest
 import scipy.linalg
 
 from jgear.dynamics import (
+    AdaptiveStepping,
     ApproximateConstraintDrive,
     ConstantStiffness,
+    FourierGearError,
     MeshInterface,
     TorsionalPair,
     boiler_feed_pump,
@@ -25,7 +27,6 @@ from jgear.dynamics import (
 )
 from jgear.dynamics._four_inertia import BOILER_FEED_PUMP
 from jgear.errors import JGearError
-from jgear.faults import FourierGearError
 from jgear.stiffness import MeshStiffness, tabulate
 
 J = (4.86e-5, 3.51e-3)  # pinion and gear rotational inertias (kg m²)
@@ -90,7 +91,7 @@ def test_two_stage_undamped_energy_is_conserved(pair_23_84):
     y0 = model.initial_state().at[0].add(2e-4)  # pinion 1 turned against the rest: no rigid-body drift
     duration = 200 / float(model.mesh_frequency)
     tight = diffrax.PIDController(rtol=1e-10, atol=1e-14)  # the drift scales with the tolerance (1e-8: 1.5e-5)
-    r = eqx.filter_jit(lambda m: simulate(m, duration, 51200.0, y0=y0, stepsize_controller=tight))(model)
+    r = eqx.filter_jit(lambda m: simulate(m, duration, 51200.0, 0.0, AdaptiveStepping(controller=tight), y0=y0))(model)
     q = np.stack([r.channels[f"inertia{i}_angle"] for i in range(4)], 1)
     v = np.stack([r.channels[f"inertia{i}_angular_velocity"] for i in range(4)], 1)
     rb = np.asarray(pair_23_84.base_radius)
@@ -184,7 +185,7 @@ def test_constraint_form_matches_the_finite_stiffness_form_with_a_stiff_mesh():
                    for mem, r, n in zip(("pinion", "gear"), RB, P["teeth"]))
     constraint = ApproximateConstraintDrive(**_common(errors))
     finite = four_inertia_drive(mesh_stiffness=2e10, mesh_damping_ratio=0.05, **_common(errors))
-    run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, max_steps=400_000))
+    run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, stepping=AdaptiveStepping(max_steps=400_000)))
     a, b = _lines(run(constraint)), _lines(run(finite))
     f2, f3 = 45.0, 45.0 * 57 / 113
     for f in (f2, f3, 3 * f3, f2 - f3, f2 + f3, f2 + 3 * f3):
@@ -198,8 +199,8 @@ def test_boiler_feed_pump_combination_frequencies_need_the_parametric_terms():
     frequencies (m·45 ± n·22.7 Hz, not harmonics of either shaft) with the parametric terms on, none with them off."""
     # long adaptive runs (hundreds of thousands of steps): compiled with XLA's full optimisation, which the suite's
     # conftest otherwise turns off to save compile time
-    run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, max_steps=400_000,
-                                            stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-12)),
+    stepping = AdaptiveStepping(controller=diffrax.PIDController(rtol=1e-8, atol=1e-12), max_steps=400_000)
+    run = eqx.filter_jit(lambda m: simulate(m, HUNT, FS, transient=1.0, stepping=stepping),
                          compiler_options={"xla_backend_optimization_level": 3})
     f2, f3 = 45.0, 45.0 * 57 / 113
     assert f3 == pytest.approx(22.7, abs=5e-3)

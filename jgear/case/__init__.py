@@ -7,7 +7,9 @@ from ._assemble import build_mesh as build_mesh
 from ._assemble import build_model as build_model
 from ._assemble import first_faulty_turn as first_faulty_turn
 from ._assemble import support_matrices as support_matrices
+from ._faults import GEAR_ERROR_KINDS as GEAR_ERROR_KINDS
 from ._faults import KINDS as FAULT_KINDS
+from ._faults import CaseFaults as CaseFaults
 from ._faults import fault_from_table as fault_from_table
 from ._faults import faults_from_case as faults_from_case
 from ._schema import OPERATING_ALIASES as OPERATING_ALIASES
@@ -21,4 +23,8 @@ from ._schema import nominal_input_speed_hz as nominal_input_speed_hz
 from ._schema import nominal_shaft_speeds_hz as nominal_shaft_speeds_hz
 from ._schema import pair_from_table as pair_from_table
 from ._schema import shaft_names as shaft_names
+from ._simulate_files import SimulatedRecord as SimulatedRecord
+from ._simulate_files import simulate_files as simulate_files
+from ._stiffness_files import StiffnessRevolution as StiffnessRevolution
+from ._stiffness_files import stiffness_files as stiffness_files
 from ._train import build_train as build_train

@@ -16,7 +16,8 @@ HELICAL_SLICES = 20  # default transverse slices of a helical face (docs/helical
 
 
 def build_mesh(case, n_slices: int | None = None):
-    """The case's :class:`~jgear.stiffness.MeshStiffness` with its faults; the load F = T₁/r_b1 when needed.
+    """(mesh, faults): the case's :class:`~jgear.stiffness.MeshStiffness` with its tooth faults (the load
+    F = T₁/r_b1 when needed) and its :class:`~jgear.case.CaseFaults` (the tooth faults and the gear errors).
     ``n_slices``: transverse slices across the face; default ``[pair] slices`` of the case, else 1 for a spur pair
     and ``HELICAL_SLICES`` for a helical one (a spur pair is the one-slice case of the same code)."""
     if n_slices is None:
@@ -25,11 +26,11 @@ def build_mesh(case, n_slices: int | None = None):
             n_slices = 1 if float(case.pair.helix_angle) == 0.0 else HELICAL_SLICES
         if isinstance(n_slices, bool) or not isinstance(n_slices, int) or n_slices < 1:
             raise CaseError(f"pair.slices: must be an integer >= 1, got {n_slices!r}")
-    from ..faults import AbstractProfileDeviation, AbstractToothFault
+    from ..faults import AbstractProfileDeviation
     from ..stiffness import MeshStiffness
 
     faults = faults_from_case(case.faults, case.pair)
-    stiff = [f for f in faults if isinstance(f, (AbstractToothFault, AbstractProfileDeviation))]
+    stiff = list(faults.tooth_faults)
     load = None
     if any(isinstance(f, AbstractProfileDeviation) for f in stiff):
         torque = case.operating.get("pinion_torque")
@@ -42,8 +43,9 @@ def build_mesh(case, n_slices: int | None = None):
 
 
 def first_faulty_turn(case, faults) -> int:
-    """The first pinion revolution in which a faulty gear tooth meshes (gear tooth k meets at pinion angle 2πk/z₁)."""
-    gear_teeth = [f.tooth for f in faults if f.member == "gear" and getattr(f, "tooth", None) is not None]
+    """The first pinion revolution in which a faulty gear tooth meshes (gear tooth k meets at pinion angle 2πk/z₁);
+    ``faults``: the case's :class:`~jgear.case.CaseFaults`."""
+    gear_teeth = [f.tooth for f in faults.tooth_faults if f.member == "gear" and f.tooth is not None]
     return min(gear_teeth) // case.pair.teeth[0] if gear_teeth else 0
 
 
@@ -91,9 +93,9 @@ def support_matrices(table, key: str) -> np.ndarray:
 def build_model(case, mesh, faults, damping_ratio: float | None = None, table=None):
     """The 6-DOF bending–torsion model of a case (the cylindrical-gear fault study's): masses, inertias, supports
     (:func:`support_matrices`), operating point. ``table``: the mesh's tabulated stiffness if computed already
-    (:func:`jgear.stiffness.tabulate` of ``mesh``; default: computed here)."""
+    (:func:`jgear.stiffness.tabulate` of ``mesh``; default: computed here). ``faults``: the case's
+    :class:`~jgear.case.CaseFaults` (:func:`build_mesh`'s), whose gear errors excite the mesh."""
     from ..dynamics import BendingTorsionPair, MeshInterface
-    from ..faults import FourierGearError
     from ..signals._acquisition import run_once
     from ..stiffness import tabulate
 
@@ -127,7 +129,7 @@ def build_model(case, mesh, faults, damping_ratio: float | None = None, table=No
         if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
             raise CaseError(f"operating.{key}: must be a number >= 0, got {v!r}")
     pair = case.pair
-    errors = [f for f in faults if isinstance(f, FourierGearError)]
+    errors = list(faults.gear_errors)
     if table is None:  # a program that runs once: compiled for compile speed (jgear.signals._acquisition.ONE_SHOT)
         table = run_once(tabulate, mesh)
     interface = MeshInterface(table, pair.teeth[1] / pair.teeth[0], half_backlash, errors)

@@ -1,4 +1,5 @@
-"""``[[fault]]`` tables of the case file → fault values (:mod:`jgear.faults`), checked at the boundary.
+"""``[[fault]]`` tables of the case file → tooth faults (:mod:`jgear.faults`, read by the mesh stiffness) and gear
+errors (:class:`jgear.dynamics.FourierGearError`, read by the dynamics), checked at the boundary.
 
 Every table has ``kind`` and ``member``; ``tooth`` where the fault sits on one tooth (tooth k reaches the pitch
 point k pitches after t = 0); the other keys are SI (angles ``_deg``). Unknown kinds, members or keys, missing
@@ -14,13 +15,14 @@ Kinds and their keys (defaults):
   support_shift, table_twist, radius (pitch radius)
 - thermal_error: bulk_rise, flash_rise (0), reference (0), expansion (11.5e-6)
 - tip_relief: amount, length, exponent (1), tooth (all)
-- eccentricity: amplitude, phase_deg (0)
-- spacing_error: deviations (one per tooth)
-- mesh_harmonic: amplitude, phase_deg (0), order (1)
+- eccentricity: amplitude, phase_deg (0)  (a gear error)
+- spacing_error: deviations (one per tooth)  (a gear error)
+- mesh_harmonic: amplitude, phase_deg (0), order (1)  (a gear error)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -49,6 +51,36 @@ _KEYS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "mesh_harmonic": (("amplitude",), {"phase_deg": 0.0, "order": 1}),
 }
 KINDS = tuple(_KEYS)
+GEAR_ERROR_KINDS = ("eccentricity", "spacing_error", "mesh_harmonic")  # the dynamics' excitation, not the stiffness'
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseFaults:
+    """The ``[[fault]]`` tables of a case as values, by what reads them.
+
+    Attributes:
+        tooth_faults: the faults of :mod:`jgear.faults` (cracks, pits, profile deviations), for the mesh stiffness.
+        gear_errors: the :class:`~jgear.dynamics.FourierGearError` values (eccentricity, spacing errors, mesh
+            harmonic), for the dynamics' transmission-error excitation.
+        order: for each table in case order, where its value is: ("tooth_faults" | "gear_errors", index); default
+            the tooth faults, then the gear errors.
+    """
+
+    tooth_faults: tuple = ()
+    gear_errors: tuple = ()
+    order: tuple[tuple[str, int], ...] | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "tooth_faults", tuple(self.tooth_faults))
+        object.__setattr__(self, "gear_errors", tuple(self.gear_errors))
+        if self.order is None:
+            order = [("tooth_faults", j) for j in range(len(self.tooth_faults))]
+            order += [("gear_errors", j) for j in range(len(self.gear_errors))]
+            object.__setattr__(self, "order", tuple(order))
+
+    def in_case_order(self) -> tuple:
+        """Every value, in the order of its ``[[fault]]`` table."""
+        return tuple(getattr(self, group)[j] for group, j in self.order)
 
 
 def _num(t: dict, key: str, where: str, allow_list: bool = False):
@@ -104,7 +136,8 @@ def _mouth_height(pair: GearPair, member: int, radius: float, where: str) -> flo
 
 
 def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
-    """One ``[[fault]]`` table → a fault value."""
+    """One ``[[fault]]`` table → a tooth fault (:mod:`jgear.faults`) or, for the kinds of ``GEAR_ERROR_KINDS``, a
+    gear error (:class:`~jgear.dynamics.FourierGearError`)."""
     from .. import faults as F
 
     where = f"fault[{index}]"
@@ -177,38 +210,47 @@ def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
             )
         if kind == "tip_relief":
             return F.TipRelief(member, num("amount"), num("length"), num("exponent"), tooth)
+        from .. import dynamics as D  # only here: a case without gear errors does not load the dynamics
+
         if kind == "eccentricity":
             if num("amplitude") < 0:
                 raise CaseError(f"{where}.amplitude: must be >= 0, got {t['amplitude']!r}")
-            return F.eccentricity(member, num("amplitude"), math.radians(num("phase_deg")))
+            return D.eccentricity(member, num("amplitude"), math.radians(num("phase_deg")))
         if kind == "spacing_error":
             dev = num("deviations", allow_list=True)
             if not isinstance(dev, list) or len(dev) != z:
                 raise CaseError(f"{where}.deviations: expected one value per {member} tooth ({z}), "
                                 f"got {t['deviations']!r}")
-            return F.spacing_errors(member, dev)
+            return D.spacing_errors(member, dev)
         order = t["order"]
         if isinstance(order, bool) or not isinstance(order, int) or order < 1:
             raise CaseError(f"{where}.order: expected a positive integer, got {order!r}")
         if num("amplitude") < 0:
             raise CaseError(f"{where}.amplitude: must be >= 0, got {t['amplitude']!r}")
-        return F.mesh_harmonic(member, z, num("amplitude"), math.radians(num("phase_deg")), order)
+        return D.mesh_harmonic(member, z, num("amplitude"), math.radians(num("phase_deg")), order)
     except CaseError as e:
         msg = str(e)
         raise CaseError(msg.replace("fault.", f"{where}.", 1) if msg.startswith("fault.") else msg) from None
 
 
-def faults_from_case(tables: list[dict[str, Any]], pair: GearPair) -> list:
-    """Every ``[[fault]]`` table of a case → fault values, each checked against the pair's geometry."""
+def faults_from_case(tables: list[dict[str, Any]], pair: GearPair) -> CaseFaults:
+    """Every ``[[fault]]`` table of a case → its tooth faults and gear errors (:class:`CaseFaults`), each checked
+    (a tooth fault against the pair's geometry)."""
     from ..faults import ToothGeometry
 
-    out = []
+    groups: dict[str, list] = {"tooth_faults": [], "gear_errors": []}
+    order = []
     for i, table in enumerate(tables):
-        fault = fault_from_table(table, pair, i)
+        value = fault_from_table(table, pair, i)
+        group = "gear_errors" if table["kind"] in GEAR_ERROR_KINDS else "tooth_faults"
         try:
-            fault.check(ToothGeometry.of(pair, fault.member_index))
+            if group == "gear_errors":
+                value.check()
+            else:
+                value.check(ToothGeometry.of(pair, value.member_index))
         except CaseError as e:
             msg = str(e)
             raise CaseError(msg.replace("fault.", f"fault[{i}].", 1) if msg.startswith("fault.") else msg) from None
-        out.append(fault)
-    return out
+        order.append((group, len(groups[group])))
+        groups[group].append(value)
+    return CaseFaults(**groups, order=tuple(order))

@@ -47,9 +47,10 @@ def _per_stage(value, n: int, name: str, allow_zero: bool = False) -> list[float
 
 def _stage_mesh(pair, faults, torque: float, n_slices, k: int):
     """(MeshStiffness, gear errors) of stage k: ``[[fault]]`` tables through :func:`build_mesh` (as a case with
-    this pair), fault values directly (the same split: tooth faults and profile deviations into the stiffness at the
-    load F = T_k / r_pk where profile deviations need it, gear errors to the dynamics)."""
-    from ..faults import AbstractFault, AbstractProfileDeviation, AbstractToothFault, FourierGearError, ToothGeometry
+    this pair), fault values and gear errors directly (the same split: tooth faults and profile deviations into the
+    stiffness at the load F = T_k / r_pk where profile deviations need it, gear errors to the dynamics)."""
+    from ..dynamics import FourierGearError
+    from ..faults import AbstractFault, AbstractProfileDeviation, AbstractToothFault, ToothGeometry
     from ..stiffness import MeshStiffness
 
     where = f"build_train.faults_per_stage[{k}]"
@@ -62,12 +63,13 @@ def _stage_mesh(pair, faults, torque: float, n_slices, k: int):
             mesh, values = build_mesh(case)
         except CaseError as e:
             raise CaseError(f"{where}: {e}") from None
-        return mesh, [f for f in values if isinstance(f, FourierGearError)]
-    if not all(isinstance(f, AbstractFault) for f in faults):
+        return mesh, list(values.gear_errors)
+    if not all(isinstance(f, (AbstractFault, FourierGearError)) for f in faults):
         raise CaseError(f"{where}: expected [[fault]] tables (dicts) or fault values, got {faults!r}")
+    errors = [f for f in faults if isinstance(f, FourierGearError)]  # the values as given: split once, here
     for i, f in enumerate(faults):
         try:
-            f.check(ToothGeometry.of(pair, f.member_index))
+            f.check() if isinstance(f, FourierGearError) else f.check(ToothGeometry.of(pair, f.member_index))
         except JGearError as e:
             raise CaseError(f"{where}[{i}]: {e}") from None
     stiff = [f for f in faults if isinstance(f, (AbstractToothFault, AbstractProfileDeviation))]
@@ -76,7 +78,7 @@ def _stage_mesh(pair, faults, torque: float, n_slices, k: int):
     if n_slices is None:
         n_slices = 1 if float(pair.helix_angle) == 0.0 else HELICAL_SLICES
     mesh = MeshStiffness(pair, faults=stiff, load=load, n_slices=n_slices)
-    return mesh, [f for f in faults if isinstance(f, FourierGearError)]
+    return mesh, errors
 
 
 def build_train(
@@ -105,8 +107,8 @@ def build_train(
         stages: S :class:`~jgear.geometry.GearPair` values.
         input_speed_rpm: input shaft speed, rpm (> 0). input_torque: on the input pinion, N m (> 0).
         faults_per_stage: S sequences (or None) of ``[[fault]]`` tables (case-file keys, checked by
-            :func:`build_mesh`) or fault values (:mod:`jgear.faults`); tooth faults and profile deviations enter the
-            stage's stiffness table, gear errors (``FourierGearError``) its dynamics.
+            :func:`build_mesh`) or values (:mod:`jgear.faults` and :class:`~jgear.dynamics.FourierGearError`);
+            tooth faults and profile deviations enter the stage's stiffness table, gear errors its dynamics.
         mass, inertia: (S, 2) [pinion, gear] per stage, kg and kg m²; default: each gear a steel disc (7850 kg/m³)
             of its pitch radius minus its bore, over the face width.
         bearing_stiffness, bearing_damping: N/m, N s/m (a number, one per shaft, 2×2 or (S+1, 2, 2)).

@@ -17,5 +17,5 @@ from ._candidates import default_candidates as default_candidates
 from ._compare import Settings as Settings
 from ._compare import measure as measure
 from ._files import diagnose_files as diagnose_files
-from ._search import Diagnosis as Diagnosis
+from ._result import Diagnosis as Diagnosis
 from ._search import diagnose as diagnose

@@ -31,8 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._members import MEMBERS
+from ..dynamics._gear_errors import FourierGearError
 from ..faults import ProfileError, RectangularPit, RootCrack, ToothGeometry
-from ..faults._gear_errors import FourierGearError
 
 _MM, _UM = 1e-3, 1e-6
 

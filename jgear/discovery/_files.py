@@ -13,7 +13,8 @@ from ..errors import JGearError
 from ..io import Outputs, stage
 from ._record import read_record, record_settings
 from ._report import plot_diagnosis, report_json, report_markdown
-from ._search import Diagnosis, diagnose
+from ._result import Diagnosis
+from ._search import diagnose
 
 
 def diagnose_files(case_path: str | Path, out: str | Path, report: str | Path | None = None) -> Diagnosis:

@@ -95,12 +95,12 @@ class Simulator(eqx.Module):
     def spectrum(self, model, member: str):
         """(complex spectrum of one revolution of ``member`` at its orders 0 … n/2, phase referred to t = 0,
         solver result code) of ``model``'s recorded channel."""
-        from ..dynamics import simulate
+        from ..dynamics import GridStepping, simulate
 
         i = SHAFTS.index(member)
         n, rate, f = self.n[i], self.rate[i], self.shaft_hz[i]
-        r = simulate(model, n / rate, rate, self.transient, grid=self.grids[i], throw=False, channels=(self.source,),
-                     solver=self.solver)
+        r = simulate(model, n / rate, rate, self.transient, GridStepping(grid=self.grids[i], solver=self.solver),
+                     throw=False, channels=(self.source,))
         q = jnp.arange(n // 2 + 1)
         w = 2j * jnp.pi * q * f
         c = jnp.fft.rfft(r.channels[self.source]) / n * jnp.exp(-w * self.transient) * w ** self.derivative

@@ -13,6 +13,10 @@ from ._four_inertia import BOILER_FEED_PUMP as BOILER_FEED_PUMP
 from ._four_inertia import ApproximateConstraintDrive as ApproximateConstraintDrive
 from ._four_inertia import boiler_feed_pump as boiler_feed_pump
 from ._four_inertia import four_inertia_drive as four_inertia_drive
+from ._gear_errors import FourierGearError as FourierGearError
+from ._gear_errors import eccentricity as eccentricity
+from ._gear_errors import mesh_harmonic as mesh_harmonic
+from ._gear_errors import spacing_errors as spacing_errors
 from ._helical_housing import HelicalHousingSystem as HelicalHousingSystem
 from ._helical_housing import helical_example_pair as helical_example_pair
 from ._helical_housing import helical_example_system as helical_example_system
@@ -37,6 +41,9 @@ from ._periodic import state_scale as state_scale
 from ._simulate import Response as Response
 from ._simulate import failed_cases as failed_cases
 from ._simulate import simulate as simulate
+from ._stepping import AbstractStepping as AbstractStepping
+from ._stepping import AdaptiveStepping as AdaptiveStepping
+from ._stepping import GridStepping as GridStepping
 from ._torsional import TorsionalPair as TorsionalPair
 from ._train import MeshStage as MeshStage
 from ._train import TorsionalTrain as TorsionalTrain

@@ -89,8 +89,8 @@ class AbstractSingleMeshModel(AbstractGearModel):
         return False
 
     def jump_times(self, t1: float) -> np.ndarray:
-        """Times in (0, t1) where the mesh stiffness jumps (for :func:`simulate`'s ``jump_ts`` and the jump-aligned
-        grid); only with the stiffness at the nominal angle."""
+        """Times in (0, t1) where the mesh stiffness jumps (the ``jump_ts`` of :class:`AdaptiveStepping` and of
+        :class:`GridStepping`'s jump-aligned grid); only with the stiffness at the nominal angle."""
         if self.state_dependent_mesh:
             raise JGearError("jump_times: the stiffness is evaluated at the actual angle (parametric=True); its jumps "
                              "depend on the state")

@@ -291,4 +291,4 @@ def throw_if_failed(ys, result, throw: bool):
         return ys
     return eqx.error_if(ys, result != diffrax.RESULTS.successful._value,
                         "simulate: the fixed-grid solve gave non-finite states (the step is too large for this model: "
-                        "raise steps_per_sample or use an adaptive controller)")
+                        "raise steps_per_sample or use AdaptiveStepping)")

@@ -3,7 +3,7 @@ errors as Fourier series.
 
 Motor (1) –shaft k₁– gear (2) =mesh= gear (3) –shaft k₂– load (4). Angles are the vibratory rotations θ_i, each in
 its inertia's own sense of rotation (Lees measures φ₃ = −θ₃ in the sense of gear 2; his twist of the first shaft
-q₂ − q₁ is θ₂ − θ₁ here). The gear errors e₂(ψ₂), e₃(ψ₃) (:class:`~jgear.faults.FourierGearError`, m along the line
+q₂ − q₁ is θ₂ − θ₁ here). The gear errors e₂(ψ₂), e₃(ψ₃) (:class:`~jgear.dynamics.FourierGearError`, m along the line
 of action, each a function of its own gear's angle ψ = Ω t + θ) enter the mesh constraint
 
     R₂ θ₂ − R₃ θ₃ = e(ψ₂, ψ₃),                                                          (Lees eq. 7, ×R₃)
@@ -45,9 +45,9 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .._members import MEMBERS
-from ..faults import FourierGearError
 from ..stiffness import AbstractMeshStiffness
 from ._base import AbstractGearModel, check_positive
+from ._gear_errors import FourierGearError
 from ._mesh_interface import ConstantStiffness, MeshInterface
 from ._train import MeshStage, TorsionalTrain
 

@@ -108,7 +108,7 @@ class HelicalHousingSystem(AbstractSingleMeshModel):
 
     Example:
         >>> model = helical_example_system()            # 34/52, m_n 2 mm, β 15°, 100 N m, 6000 rpm
-        >>> r = simulate(model, 0.02, 51200.0, 0.01, steps_per_sample=2)
+        >>> r = simulate(model, 0.02, 51200.0, 0.01, GridStepping(steps_per_sample=2))
         >>> r.channels["housing_y_acceleration"]
     """
 

@@ -4,7 +4,7 @@ excitation, all as functions of the gears' angles.
 The mesh force of a dynamic transmission error δ (m along the line of action) at pinion angle θ is
 F = Σ_i k_i(θ) f(δ − e(θ), b, g_i(θ)) + c_m δ̇, with k_i, g_i the stiffness and drive-flank gap of every contact
 (tooth pair × slice; a healthy or faulty :class:`~jgear.stiffness.MeshStiffnessTable`, or a constant), e the
-gear-error excitation (:class:`~jgear.faults.FourierGearError` of each member, at its own angle) and f the contact
+gear-error excitation (:class:`~jgear.dynamics.FourierGearError` of each member, at its own angle) and f the contact
 function of half backlash b: f = x − b − g for x > b + g (drive flank, each pair on its own once the approach
 exceeds its gap), 0 in between, x + b for x < −b (contact on the back flank, whose profile errors are not modelled).
 Each contact is unilateral: a pair whose gap exceeds the approach carries no load (it does not pull the teeth
@@ -100,7 +100,7 @@ class MeshInterface(eqx.Module):
 
     def jump_times(self, speed, t1: float):
         """Times in (0, t1) where the stiffness jumps (tooth engagement) at the nominal pinion angle Ω t (s; NumPy,
-        concrete: compute them outside jit and pass them to :func:`simulate`'s ``jump_ts``)."""
+        concrete: compute them outside jit and pass them as a stepping's ``jump_ts``)."""
         speed = float(speed)
         return self.stiffness.jump_angles(speed * float(t1)) / speed
 

@@ -1,7 +1,7 @@
 """A tabulated mesh with an overall stiffness scale and a varying centre distance (eccentricity, runout).
 
 A gear whose geometric centre is offset by A from its axis moves its teeth by A cos(θ_m + φ) along the line of
-action (the transmission error of :func:`jgear.faults.eccentricity`, given to the mesh interface as a gear error)
+action (the transmission error of :func:`jgear.dynamics.eccentricity`, given to the mesh interface as a gear error)
 and by Δa = A sin(θ_m + φ) along the line of centres. A larger centre distance shortens the path of contact at the
 approach end, where the line of action meets the gear's tip circle: every pair engages Δa / (r_b1 sin α_t) of pinion
 angle later (Δa at the pair's nominal engagement) (:meth:`jgear.stiffness.MeshStiffnessTable.contacts`'s
@@ -18,13 +18,13 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ..faults import FourierGearError
 from ..stiffness import AbstractMeshStiffness, MeshStiffnessTable
+from ._gear_errors import FourierGearError
 
 
 class ModulatedMesh(AbstractMeshStiffness):
     """``scale`` · the contacts of ``table`` with the centre distance changed by ``centre_offset`` (a constant, m)
-    plus ``centre_distance`` (a :class:`~jgear.faults.FourierGearError` of its member's angle, m). ``factor`` =
+    plus ``centre_distance`` (a :class:`~jgear.dynamics.FourierGearError` of its member's angle, m). ``factor`` =
     1 / (r_b1 sin α_t) (1/m); ``ratio`` = z₂/z₁ (static). Scale 1 and no centre-distance change are the table
     itself."""
 

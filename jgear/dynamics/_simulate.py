@@ -11,13 +11,12 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Float
 
 from ..errors import JGearError
 from ._base import AbstractGearModel
-from ._fixed_grid import StepGrid, aligned_grid, solve_on_grid, throw_if_failed
 from ._mesh_interface import prepare
+from ._stepping import AbstractStepping, AdaptiveStepping
 
 
 class Response(eqx.Module):
@@ -39,70 +38,44 @@ def simulate(
     duration: float,
     sample_rate: float = 51200.0,
     transient: float = 0.0,
-    solver: diffrax.AbstractSolver | None = None,
-    stepsize_controller: diffrax.AbstractStepSizeController | None = None,
-    adjoint: diffrax.AbstractAdjoint | None = None,
+    stepping: AbstractStepping | None = None,
+    *,
     y0: Float[Array, " n"] | None = None,
-    max_steps: int | None = None,
-    dt0: float | None = None,
-    throw: bool = True,
-    jump_ts: Float[Array, " J"] | None = None,
     channels: tuple[str, ...] | None = None,
     harmonics: int = 1,
-    steps_per_sample: int | None = None,
-    grid: StepGrid | None = None,
+    throw: bool = True,
 ) -> Response:
     """Integrate ``model`` from its static equilibrium for ``transient`` + ``duration`` seconds and sample the last
     ``duration`` at ``sample_rate``.
 
     Args:
-        solver, stepsize_controller, adjoint: any diffrax objects (defaults: ``Dopri8``,
-            ``PIDController(rtol=1e-8, atol=1e-12)``, ``RecursiveCheckpointAdjoint``).
-        max_steps: step budget (default 64 steps per sample + 4096).
-        jump_ts: times (s) where the vector field jumps (tooth engagement: ``model.jump_times(t1)``), given to an
-            adaptive controller through ``diffrax.ClipStepSizeController`` so that no step straddles them. The
-            model sees a jump at Ω t to within rounding, so a step can still straddle one by an ulp; at very tight
-            tolerances (rtol ~1e-12) such a sliver step would have to shrink below the resolution of t and the solve
-            stalls: give the controller a ``dtmin`` (e.g. 1e-13 s) so that it is accepted.
+        stepping: how to step (:mod:`jgear.dynamics._stepping`): :class:`~jgear.dynamics.AdaptiveStepping` (the
+            default: adaptive Dopri8, PID controller at rtol 1e-8, optionally told the stiffness jumps) or
+            :class:`~jgear.dynamics.GridStepping` (fixed steps on the jump-aligned grid: the fast batch path).
+        y0: the initial state (default the model's static equilibrium).
         channels: the channels to return (default all); an unknown name is an error that lists the known ones.
-        steps_per_sample: instead of an adaptive solve, a fixed-step solve with this many steps per sample interval
-            on a grid that also holds ``jump_ts`` (default ``model.jump_times``): no error control, same steps for
-            every case of a vmapped batch (:mod:`jgear.dynamics._fixed_grid`). Needs concrete jump times. Reverse
-            mode works with the default solver; forward mode (``jax.jvp``) needs ``Dopri8(scan_kind="bounded")``.
-        grid: a precomputed :class:`~jgear.dynamics.StepGrid` (``aligned_grid``) instead of ``steps_per_sample``;
-            its leaves may be traced, so a vmapped batch of cases at different speeds passes one grid per case.
         harmonics: the highest mesh harmonic the record must resolve: the sample rate must exceed twice its
             frequency (checked at once for a concrete model, when it runs under jit).
+        throw: raise on a failed solve (default); without, the :class:`Response` carries the result code.
     """
-    model, ts, ys, result, steps = solve_states(
-        model, duration, sample_rate, transient, solver=solver, stepsize_controller=stepsize_controller,
-        adjoint=adjoint, y0=y0, max_steps=max_steps, dt0=dt0, throw=throw, jump_ts=jump_ts, channels=channels,
-        harmonics=harmonics, steps_per_sample=steps_per_sample, grid=grid)
-    return _response(model, ts, ys, transient, channels, result, steps)
+    solved, ts, ys, result, steps = solve_states(model, duration, sample_rate, transient, stepping, y0=y0,
+                                                 channels=channels, harmonics=harmonics, throw=throw)
+    return _response(solved, ts, ys, transient, channels, result, steps)
 
 
-def solve_states(
-    model: AbstractGearModel,
-    duration: float,
-    sample_rate: float = 51200.0,
-    transient: float = 0.0,
-    solver: diffrax.AbstractSolver | None = None,
-    stepsize_controller: diffrax.AbstractStepSizeController | None = None,
-    adjoint: diffrax.AbstractAdjoint | None = None,
-    y0: Float[Array, " n"] | None = None,
-    max_steps: int | None = None,
-    dt0: float | None = None,
-    throw: bool = True,
-    jump_ts: Float[Array, " J"] | None = None,
-    channels: tuple[str, ...] | None = None,
-    harmonics: int = 1,
-    steps_per_sample: int | None = None,
-    grid: StepGrid | None = None,
-) -> tuple:
+def solve_states(model, duration, sample_rate=51200.0, transient=0.0, stepping=None, *, y0=None, channels=None,
+                 harmonics=1, throw=True) -> tuple:
     """:func:`simulate` up to the states: (the model as solved, with its meshes' mean stiffness cached; the times ts
     of the samples; the states ys (T, n) at ts; the solver's result code; its number of steps). A caller that
     derives the channels itself (:meth:`jgear.signals.AcquisitionPlan.chain`) compiles the solve and the channels
     as two programs. Arguments as :func:`simulate`'s."""
+    if isinstance(transient, AbstractStepping):
+        raise JGearError("simulate.transient: got a stepping; pass it as the fifth argument or as stepping=")
+    if stepping is None:
+        stepping = AdaptiveStepping()
+    elif not isinstance(stepping, AbstractStepping):
+        raise JGearError("simulate.stepping: must be an AdaptiveStepping or a GridStepping (jgear.dynamics), got "
+                         f"{type(stepping).__name__}")
     n = int(round(duration * sample_rate))
     if not sample_rate > 0:
         raise JGearError(f"simulate.sample_rate: must be > 0, got {sample_rate!r}")
@@ -121,7 +94,6 @@ def solve_states(
     if isinstance(fm, jax.core.Tracer):  # traced operating point (jit/vmap): checked when it runs
         ts = eqx.error_if(ts, duration * fm < 1.0, short)
         ts = eqx.error_if(ts, sample_rate <= 2.0 * harmonics * fm, slow)
-    solver = diffrax.Dopri8() if solver is None else solver
     model = prepare(model)
     y0 = model.initial_state() if y0 is None else y0
     if channels is not None:  # names checked before the solve (shapes only, nothing computed)
@@ -129,52 +101,9 @@ def solve_states(
         unknown = [c for c in channels if c not in known]
         if unknown:
             raise JGearError(f"simulate.channels: unknown channel {unknown[0]!r}; known: {', '.join(sorted(known))}")
-    if steps_per_sample is not None and grid is not None:
-        raise JGearError("simulate.grid: give either steps_per_sample or a precomputed grid, not both")
-    if steps_per_sample is not None:
-        if stepsize_controller is not None:
-            raise JGearError("simulate.steps_per_sample: a fixed-grid solve takes no step-size controller")
-        if jump_ts is None:
-            if isinstance(model.speed, jax.core.Tracer):
-                raise JGearError("simulate.jump_ts: the operating point is traced (jit/vmap); compute "
-                                 "model.jump_times(t1) outside and pass it")
-            jump_ts = model.jump_times(transient + n / sample_rate)
-        grid = aligned_grid(transient + np.arange(n) / sample_rate, sample_rate, int(steps_per_sample),
-                            np.asarray(jump_ts))
-    if grid is not None:
-        if stepsize_controller is not None:
-            raise JGearError("simulate.grid: a fixed-grid solve takes no step-size controller")
-        if grid.n_out - grid.n_pre != n:
-            raise JGearError(f"simulate.grid: made for {grid.n_out - grid.n_pre} samples, the record has {n}")
-        ys, result = solve_on_grid(model, y0, grid, solver)
-        ys = throw_if_failed(ys[grid.n_pre:], result, throw)
-        return model, ts, ys, result, grid.steps
-    controller = diffrax.PIDController(rtol=1e-8, atol=1e-12) if stepsize_controller is None else stepsize_controller
-    if jump_ts is not None:
-        if not isinstance(controller, diffrax.AbstractAdaptiveStepSizeController):
-            raise JGearError("simulate.jump_ts: needs an adaptive step-size controller "
-                             "(a StepTo grid should hold them)")
-        controller = diffrax.ClipStepSizeController(controller, jump_ts=jnp.asarray(jump_ts, dtype=float))
-    if isinstance(controller, diffrax.StepTo):
-        dt0 = None
-    elif dt0 is None:
-        dt0 = 0.25 / sample_rate
-    adjoint = diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(model),
-        solver,
-        t0=0.0,
-        # one sample past the last saved time (diffrax rejects ts[-1] = t1 at some lengths)
-        t1=transient + n / sample_rate,
-        dt0=dt0,
-        y0=y0,
-        saveat=diffrax.SaveAt(ts=ts),
-        stepsize_controller=controller,
-        adjoint=adjoint,
-        max_steps=64 * n + 4096 if max_steps is None else max_steps,
-        throw=throw,
-    )
-    return model, ts, sol.ys, sol.result._value, sol.stats["num_accepted_steps"]
+    stepping = stepping.for_record(model, transient, n, sample_rate)
+    ys, result, steps = stepping.solve(model, y0, ts, transient + n / sample_rate, throw)
+    return model, ts, ys, result, steps
 
 
 def _response(model, ts, ys, transient, channels, result, steps) -> Response:

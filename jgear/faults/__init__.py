@@ -1,4 +1,5 @@
-"""Tooth faults and errors: cracks, pitting and spalling, profile errors and modifications, gear errors.
+"""Tooth faults and errors: cracks, pitting and spalling, profile errors and modifications (the gear errors, an
+excitation of the dynamics, are :class:`jgear.dynamics.FourierGearError`).
 
 Every fault is a value (an equinox Module) with continuous severities as leaves; zero severity is the healthy gear
 bit for bit; faults compose (``MeshStiffness(pair, faults=(crack, pit))``).
@@ -9,10 +10,6 @@ from ._base import AbstractFault as AbstractFault
 from ._base import AbstractProfileDeviation as AbstractProfileDeviation
 from ._base import AbstractToothFault as AbstractToothFault
 from ._crack import RootCrack as RootCrack
-from ._gear_errors import FourierGearError as FourierGearError
-from ._gear_errors import eccentricity as eccentricity
-from ._gear_errors import mesh_harmonic as mesh_harmonic
-from ._gear_errors import spacing_errors as spacing_errors
 from ._geometry import MEMBERS as MEMBERS
 from ._geometry import ToothGeometry as ToothGeometry
 from ._geometry import member_index as member_index

@@ -27,6 +27,18 @@ def concrete(*xs) -> bool:
     return not any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(xs))
 
 
+def check_severities(name: str, severities: dict[str, Float[Array, "..."]]) -> None:
+    """Concrete severities must be finite and >= 0 (raise :class:`CaseError` naming ``fault.<key>`` and ``name``).
+    Also used by the gear errors of :mod:`jgear.dynamics`, which share the ``[[fault]]`` tables of a case."""
+    for key, value in severities.items():
+        if concrete(value):
+            v = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(v)):
+                raise CaseError(f"fault.{key}: must be finite ({name}), got {v.tolist()}")
+            if np.any(v < 0):
+                raise CaseError(f"fault.{key}: must be >= 0 ({name}), got {v.tolist()}")
+
+
 class AbstractFault(eqx.Module):
     """A fault of one member; ``tooth`` is the tooth index (None: every tooth of the member)."""
 
@@ -45,18 +57,11 @@ class AbstractFault(eqx.Module):
 
     def check(self, geom: ToothGeometry) -> None:
         """Concrete bounds (raise :class:`CaseError` naming the key and the bound); called when a mesh is built."""
-        name = f"fault.{type(self).__name__}"
         if self.member not in MEMBERS:
             raise CaseError(f"fault.member: must be 'pinion' or 'gear', got {self.member!r}")
         if self.tooth is not None and not 0 <= self.tooth < geom.teeth:
             raise CaseError(f"fault.tooth: must lie in [0, {geom.teeth - 1}] for the {self.member}, got {self.tooth}")
-        for key, value in self.severities().items():
-            if concrete(value):
-                v = np.asarray(value, dtype=float)
-                if not np.all(np.isfinite(v)):
-                    raise CaseError(f"fault.{key}: must be finite ({name}), got {v.tolist()}")
-                if np.any(v < 0):
-                    raise CaseError(f"fault.{key}: must be >= 0 ({name}), got {v.tolist()}")
+        check_severities(f"fault.{type(self).__name__}", self.severities())
 
     def severities(self) -> dict[str, Float[Array, "..."]]:
         """The non-negative severity leaves, by case-file key (checked by :meth:`check`)."""

@@ -398,10 +398,12 @@ class AcquisitionPlan:
         """The solve of :meth:`run`: (the model as solved, its states at the internal samples, the solver's result
         code, its number of steps)."""
         from ..dynamics._simulate import solve_states
+        from ..dynamics._stepping import AdaptiveStepping, GridStepping
 
-        kw = dict(grid=grid) if grid is not None else dict(jump_ts=jump_ts)
-        solved, _, ys, result, steps = solve_states(model, self.n_int / self.rate, self.rate, self.t0, throw=throw,
-                                                    solver=solver, y0=y0, **kw)
+        stepping = (GridStepping(grid=grid, solver=solver) if grid is not None
+                    else AdaptiveStepping(solver=solver, jump_ts=jump_ts))
+        solved, _, ys, result, steps = solve_states(model, self.n_int / self.rate, self.rate, self.t0, stepping,
+                                                    throw=throw, y0=y0)
         return solved, ys, result, steps
 
     def chain(self, model, ys, result, steps) -> Acquired:

@@ -21,10 +21,10 @@ from ._helical import load_dependent_hertz_stiffness as load_dependent_hertz_sti
 from ._iso6336 import IsoStiffness as IsoStiffness
 from ._iso6336 import iso6336_stiffness as iso6336_stiffness
 from ._mesh import MeshStiffness as MeshStiffness
-from ._mesh import PairComponents as PairComponents
-from ._mesh import ToothCompliance as ToothCompliance
-from ._mesh import hertz_compliance as hertz_compliance
 from ._mesh import mesh_stiffness as mesh_stiffness
+from ._pair import PairComponents as PairComponents
+from ._pair import ToothCompliance as ToothCompliance
+from ._pair import hertz_compliance as hertz_compliance
 from ._single import single_tooth_compliance as single_tooth_compliance
 from ._sweep import severity_sweep as severity_sweep
 from ._table import MeshStiffnessTable as MeshStiffnessTable

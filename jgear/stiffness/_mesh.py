@@ -11,6 +11,10 @@ at axial position z_j) meets the line of action z_j tan β_b later, i.e. at θ_l
 every slice coincides and the result equals the single-slice spur computation exactly. The helical refinements of
 the pitted-helical-gear paper (load-dependent Hertz stiffness, the multi-tooth foundation correction C_f*, the
 transverse/normal direction) are static options, off by default (:mod:`._helical`, docs/helical.md).
+
+The class assembles the pieces that live beside this module: the value classes of one pair in :mod:`._pair`, what
+the faults do to the slices in :mod:`._fault_effects` and the revolution and exact mean in :mod:`._revolution`
+(functions of the mesh, bound here as its methods of the same names).
 """
 
 from __future__ import annotations
@@ -19,83 +23,21 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Bool, Float, Int
+from jaxtyping import Array, ArrayLike, Float, Int
 
 from ..errors import CaseError, GeometryError
 from ..geometry import GearPair
 from ..tooth._foundation import AbstractFoundation, SainsotFoundation
-from ..tooth._quadrature import gauss_legendre
 from ..tooth._tooth import tooth_compliance
+from . import _fault_effects, _revolution
 from ._contact import LoadedContact, share_load
 from ._helical import slice_stiffness
-
-
-def candidate_pairs(theta, start, pitch, max_pairs: int):
-    """(θ_loc, n) of the ``max_pairs`` most recently engaged pairs at pinion angle θ.
-
-    Pair n engages at θ = start + n·pitch; the newest is n = ⌊(θ − start)/pitch⌋, and θ_loc = θ − n·pitch.
-    """
-    theta = jnp.asarray(theta, dtype=float)
-    newest = jnp.floor((theta - start) / pitch).astype(int)
-    n = newest[..., None] - jnp.arange(max_pairs)
-    return theta[..., None] - n * pitch, n
-
-
-class ToothCompliance(eqx.Module):
-    """Compliances of the teeth of a pair (m/N); trailing axis: (pinion, gear)."""
-
-    bending: Float[Array, "... 2"]
-    shear: Float[Array, "... 2"]
-    axial: Float[Array, "... 2"]
-    foundation: Float[Array, "... 2"]
-
-    @property
-    def total(self) -> Float[Array, "... 2"]:
-        return self.bending + self.shear + self.axial + self.foundation
-
-
-class PairComponents(eqx.Module):
-    """Every compliance of one tooth pair (one slice) at given local angles, and the resulting stiffness.
-
-    ``hertz`` is the contact compliance of the whole slice ``width``; a pit removes ``lost`` of that width from the
-    contact, so the Hertz term becomes hertz · width / (width − lost).
-    """
-
-    teeth: ToothCompliance
-    hertz: Float[Array, "..."]
-    in_contact: Bool[Array, "..."]
-    width: Float[Array, ""]
-    lost: Float[Array, "..."]
-
-    @property
-    def stiffness(self) -> Float[Array, "..."]:
-        """k = 1/(1/k_h + Σ members 1/k_tooth), N/m (regardless of contact; mask with ``in_contact``)."""
-        left = remaining_width(self.width, self.lost)
-        touching = left > 0.0
-        hertz = self.hertz * (self.width / jnp.where(touching, left, 1.0))
-        return jnp.where(touching, 1.0 / (hertz + self.teeth.total.sum(-1)), 0.0)
-
-
-# A slice whose contact width left by the pits, width − lost, is below this fraction of its width does not touch.
-# A pit edge on a slice boundary (6 slices of a 12 mm face and a pit 4–8 mm across it) covers the slice up to
-# rounding, and width − lost is then 0 or one ulp (4e-19 m) depending on how XLA fused that evaluation: the
-# stiffness counted the slice as touching with a 1-ulp contact (k ≈ 7e-8 N/m) while the friction, which recomputed
-# the width, divided the slice load by a contact length of exactly 0 (Hertz pressure inf, μ NaN: a vmapped batch on
-# the pitted-helical-gear paper's pair went non-finite). Every test of the remaining width goes through
-# :func:`remaining_width`.
-NO_CONTACT_FRACTION = 1e-9
-
-
-def remaining_width(width, lost):
-    """Contact width (m) a slice of ``width`` keeps after the pits remove ``lost``; exactly 0 (not touching) when it is
-    below ``NO_CONTACT_FRACTION`` of the slice width (rounding of width − lost, not a contact)."""
-    left = width - lost
-    return jnp.where(left > NO_CONTACT_FRACTION * width, left, 0.0)
-
-
-def hertz_compliance(young, poisson, width):
-    """1/k_h = 4(1 − ν²)/(π E L): the load-independent line-contact stiffness (Yang & Lin 1987), m/N."""
-    return 4.0 * (1.0 - poisson**2) / (jnp.pi * young * width)
+from ._pair import NO_CONTACT_FRACTION as NO_CONTACT_FRACTION
+from ._pair import PairComponents as PairComponents
+from ._pair import ToothCompliance as ToothCompliance
+from ._pair import candidate_pairs as candidate_pairs
+from ._pair import hertz_compliance as hertz_compliance
+from ._pair import remaining_width as remaining_width
 
 
 def _max_pairs(pair: GearPair) -> int:
@@ -119,7 +61,7 @@ class MeshStiffness(eqx.Module):
             checked inside jit with ``eqx.error_if`` when a sweep makes the contact longer).
         faults: tooth faults (:class:`~jgear.faults.AbstractToothFault`: cracks, pits) and profile deviations
             (:class:`~jgear.faults.AbstractProfileDeviation`: profile errors, tip relief), in any number and mix.
-            Gear errors (:class:`~jgear.faults.FourierGearError`) are carried for the dynamics.
+            Gear errors are not tooth faults: they excite the dynamics (:class:`~jgear.dynamics.FourierGearError`).
         load: tooth force F = T₁ / r_b1 (N) along the transverse line of action (the normal force of a spur gear);
             needed with profile deviations (loaded contact) and with ``hertz="load"``.
         hertz: ``"constant"`` (default; k_h = π E Δw / (4(1 − ν²)), load independent) or ``"load"``
@@ -229,18 +171,14 @@ class MeshStiffness(eqx.Module):
             base_helix_angle=self.pair.base_helix_angle,
         )
 
-    # ---- faults by kind --------------------------------------------------------------------
-    @property
-    def tooth_faults(self) -> tuple:
-        from ..faults import AbstractToothFault
-
-        return tuple(f for f in self.faults if isinstance(f, AbstractToothFault))
-
-    @property
-    def deviations(self) -> tuple:
-        from ..faults import AbstractProfileDeviation
-
-        return tuple(f for f in self.faults if isinstance(f, AbstractProfileDeviation))
+    # ---- the faults by kind, and what they do to the slices (:mod:`._fault_effects`) -------------
+    tooth_faults = property(_fault_effects.tooth_faults)
+    deviations = property(_fault_effects.deviations)
+    fault_change = _fault_effects.fault_change
+    faulty_components = _fault_effects.faulty_components
+    contact_losses = _fault_effects.contact_losses
+    contact_widths = _fault_effects.contact_widths
+    gaps = _fault_effects.gaps
 
     def healthy(self) -> "MeshStiffness":
         """The same mesh without faults."""
@@ -289,66 +227,6 @@ class MeshStiffness(eqx.Module):
             jnp.zeros_like(hertz),
         )
 
-    def fault_change(self, fault, local: Float[ArrayLike, "... S"]):
-        """(Δbending, Δshear, Δaxial, lost width) of ``fault``'s tooth at slice-local angles ``local`` (..., S)."""
-        m = fault.member_index
-        alpha1 = self.pair.contact_angle(jnp.asarray(local, dtype=float))[..., m]
-        z_lo, z_hi = self.slice_bounds
-        return fault.compliance_change(self.member_geometry(m), alpha1, z_lo, z_hi, self.n_nodes)
-
-    def faulty_components(self, local, teeth, changes=None) -> PairComponents:
-        """Slice components at slice-local angles ``local`` (..., P, S) of the pairs whose pinion and gear teeth are
-        ``teeth`` = (pinion index, gear index), each (..., P); ``changes`` optionally gives each tooth fault's
-        change already evaluated there (see :meth:`revolution`)."""
-        comp = self.components(local, self.slice_width)
-        if not self.tooth_faults:
-            return comp
-        zero = jnp.zeros_like(comp.hertz)
-        delta = [[zero, zero], [zero, zero], [zero, zero]]
-        lost = zero
-        for i, f in enumerate(self.tooth_faults):
-            m = f.member_index
-            change = self.fault_change(f, local) if changes is None else changes[i]
-            on = f.applies_to(teeth[m])[..., None]
-            for c in range(3):
-                delta[c][m] = delta[c][m] + jnp.where(on, change[c], 0.0)
-            lost = lost + jnp.where(on, change[3], 0.0)
-        t = comp.teeth
-        stack = lambda d: jnp.stack(d, -1)
-        teeth_c = ToothCompliance(
-            t.bending + stack(delta[0]), t.shear + stack(delta[1]), t.axial + stack(delta[2]), t.foundation
-        )
-        return PairComponents(teeth_c, comp.hertz, comp.in_contact, comp.width, jnp.minimum(lost, comp.width))
-
-    def contact_losses(self, local, teeth) -> Float[Array, "... P S"]:
-        """Contact width (m) the pits remove at slice-local angles ``local`` (..., P, S) of pairs with ``teeth``."""
-        z_lo, z_hi = self.slice_bounds
-        alpha1 = self.pair.contact_angle(jnp.asarray(local, dtype=float))
-        lost = jnp.zeros(jnp.shape(local))
-        for f in self.tooth_faults:
-            m = f.member_index
-            on = f.applies_to(teeth[m])[..., None]
-            lost = lost + jnp.where(on, f.lost_width(self.member_geometry(m), alpha1[..., m], z_lo, z_hi), 0.0)
-        return jnp.minimum(lost, self.slice_width)
-
-    def contact_widths(self, local, teeth) -> Float[Array, "... P S"]:
-        """Contact width (m) each slice keeps at slice-local angles ``local`` (..., P, S) of pairs with ``teeth``
-        (:func:`remaining_width`: 0 where the pits leave less than ``NO_CONTACT_FRACTION`` of the slice)."""
-        return remaining_width(self.slice_width, self.contact_losses(local, teeth))
-
-    def gaps(self, local, teeth) -> Float[Array, "... P S"]:
-        """Initial separation (m) of the flanks at slice-local angles ``local`` from the profile deviations."""
-        if not self.deviations:
-            return jnp.zeros(jnp.shape(local))
-        alpha1 = self.pair.contact_angle(jnp.asarray(local, dtype=float))
-        g = jnp.zeros(jnp.shape(local))
-        for f in self.deviations:
-            m = f.member_index
-            geom = self.member_geometry(m)
-            xi = geom.roll_position(alpha1[..., m])
-            g = g + f.deviation(geom, xi, jnp.broadcast_to(teeth[m][..., None], jnp.shape(local)))
-        return g
-
     def pair_stiffness(self, theta_loc: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """Stiffness of one healthy tooth pair (all slices) at local pinion angle θ_loc, zero out of contact, N/m;
         the pair alone (carrying the whole ``load`` with ``hertz="load"``)."""
@@ -388,13 +266,7 @@ class MeshStiffness(eqx.Module):
         """Mesh stiffness (N/m) at pinion angle θ (rad): Σ pair stiffness, or with profile deviations the effective
         stiffness F / (loaded TE − unloaded TE) of the loaded contact."""
         theta_loc, n = self.candidates(theta)
-        k = self._mesh_value(*self._contacts(theta_loc, n))
-        k = eqx.error_if(
-            k,
-            self.engagement_span > self.max_pairs * self.pair.pitch_angle[0],
-            "MeshStiffness.max_pairs: the contact lasts longer than max_pairs pitches; raise max_pairs",
-        )
-        return self._checked(k)
+        return self._bounded(self._mesh_value(*self._contacts(theta_loc, n)))
 
     def loaded_contact(self, theta: Float[ArrayLike, "..."]) -> LoadedContact:
         """Load sharing at pinion angle θ: loads per contact (..., P·S), loaded and unloaded transmission error."""
@@ -414,6 +286,15 @@ class MeshStiffness(eqx.Module):
         )
         return x
 
+    def _bounded(self, k):
+        """``k`` with the traced-sweep checks: the contact within ``max_pairs`` pitches, and :meth:`_checked`."""
+        k = eqx.error_if(
+            k,
+            self.engagement_span > self.max_pairs * self.pair.pitch_angle[0],
+            "MeshStiffness.max_pairs: the contact lasts longer than max_pairs pitches; raise max_pairs",
+        )
+        return self._checked(k)
+
     @property
     def engagement_span(self) -> Float[Array, ""]:
         """Pinion angle over which one tooth pair is in contact (any slice), rad: ε_γ·2π/z₁ for n_slices → ∞."""
@@ -427,99 +308,12 @@ class MeshStiffness(eqx.Module):
         local = theta_loc[..., None] - self.slice_offsets
         return ((local >= start) & (local < end)).any(-1).sum(-1)
 
-    def revolution_angles(self, per_pitch: int = 64, turn: int = 0) -> Float[Array, " N"]:
-        """The z₁·``per_pitch`` even pinion angles of pinion revolution ``turn`` (rad)."""
-        n = self.pair.teeth[0] * per_pitch
-        return (jnp.arange(n) + turn * n) * (2.0 * jnp.pi / n)
-
-    def revolution(
-        self, per_pitch: int = 64, turn: int = 0
-    ) -> tuple[Float[Array, " N"], Float[Array, " N"], Int[Array, " N"]]:
-        """(pinion angle, mesh stiffness, pairs in contact) at z₁·``per_pitch`` even angles of revolution ``turn``.
-
-        Equal to ``self(theta)``; the tooth faults are evaluated once on the lattice of local angles the grid
-        visits (every pair sees the same local angles) and gathered, so a severity sweep costs little more than
-        the faulty tooth's engagement.
-        """
-        theta = self.revolution_angles(per_pitch, turn)
-        step = 2.0 * jnp.pi / (self.pair.teeth[0] * per_pitch)
-        theta_loc, n = self.candidates(theta)
-        changes = None
-        if self.tooth_faults:
-            first = jnp.floor(self.pair.contact_window[0] / step)
-            lattice = (first + jnp.arange(per_pitch * self.max_pairs + 2)) * step
-            local = lattice[:, None] - self.slice_offsets
-            index = jnp.clip(jnp.round(theta_loc / step - first).astype(int), 0, lattice.size - 1)
-            changes = [tuple(v[index] for v in self.fault_change(f, local)) for f in self.tooth_faults]
-        k = self._mesh_value(*self._contacts(theta_loc, n, changes))
-        k = eqx.error_if(
-            k,
-            self.engagement_span > self.max_pairs * self.pair.pitch_angle[0],
-            "MeshStiffness.max_pairs: the contact lasts longer than max_pairs pitches; raise max_pairs",
-        )
-        return theta, self._checked(k), self.pairs_in_contact(theta)
-
-    def mean(self, n_nodes: int = 64) -> Float[Array, ""]:
-        """Mean mesh stiffness over the whole mesh cycle (every tooth of both members), N/m.
-
-        Healthy: (z₁/2π) Σ_slices ∫_window k_slice dθ by Gauss–Legendre (exact to quadrature precision). Each tooth
-        fault adds (1/z_member) of its pair's stiffness change, integrated piecewise between the fault's edges
-        (faults on different teeth; faults sharing a pair are added independently). With profile deviations the
-        load sharing couples the pairs: the mean of :meth:`revolution` at 256 positions per pitch; with the helical
-        options (load-dependent Hertz, foundation coupling) likewise, at ``n_nodes`` positions per pitch (one pitch when
-        healthy: k is then periodic with the pitch).
-        """
-        p = self.pair
-        if self.deviations:
-            return self.revolution(256)[1].mean()
-        if not self.plain:
-            if self.tooth_faults:
-                return self.revolution(n_nodes)[1].mean()
-            step = p.pitch_angle[0] / n_nodes
-            return self((jnp.arange(n_nodes) + 0.5) * step).mean()
-        start, end = p.contact_window
-        nodes, weights = gauss_legendre(start, end, n_nodes)
-        k = self.components(nodes, self.slice_width).stiffness
-        total = self.n_slices * (weights * k).sum() / p.pitch_angle[0]
-        for f in self.tooth_faults:
-            share = 1.0 if f.tooth is None else 1.0 / p.teeth[f.member_index]
-            total = total + share * self._fault_mean_change(f, n_nodes) / p.pitch_angle[0]
-        return self._checked(self.direction_factor * total)
-
-    def _fault_mean_change(self, fault, n_nodes: int) -> Float[Array, ""]:
-        """∫_window Σ_slices (k_faulty − k_healthy) dθ_loc, split at the fault's edges."""
-        p = self.pair
-        m = fault.member_index
-        start, end = p.contact_window
-        edges = self._edge_angles(fault)
-        cuts = jnp.sort(jnp.concatenate([start[None], jnp.clip(edges, start, end), end[None]]))
-        nodes, weights = gauss_legendre(cuts[:-1], cuts[1:], n_nodes)  # (E+1, n)
-        local = jnp.broadcast_to(nodes[..., None], nodes.shape + (self.n_slices,))
-        teeth = [jnp.zeros(nodes.shape, int), jnp.zeros(nodes.shape, int)]
-        teeth[m] = jnp.full(nodes.shape, -1 if fault.tooth is None else fault.tooth)
-        one = eqx.tree_at(lambda s: s.faults, self, (fault,))
-        sick = one.faulty_components(local, tuple(teeth)).stiffness
-        well = self.components(local, self.slice_width).stiffness
-        return (weights * (sick - well).sum(-1)).sum()
-
-    def _edge_angles(self, fault) -> Float[Array, " E"]:
-        """Local pinion angles at which the contact on the fault's member passes the fault's edge heights."""
-        p = self.pair
-        m = fault.member_index
-        geom = self.member_geometry(m)
-        u = fault.edges(geom)
-        a2, rb = geom.alpha2, geom.base_radius
-        a1 = jnp.full(u.shape, 0.2)
-
-        def step(a1, _):  # u(α₁) = r_b [cos α₁ + (α₁ + α₂) sin α₁] − r_f, du/dα₁ = r_b (α₁ + α₂) cos α₁
-            f = geom.contact_height(a1) - u
-            slope = rb * (a1 + a2) * jnp.cos(a1)
-            return a1 - f / jnp.where(jnp.abs(slope) > 1e-12 * rb, slope, 1e-12 * rb), None
-
-        a1, _ = jax.lax.scan(step, a1, None, length=30)
-        tan_w = jnp.tan(p.working_pressure_angle)
-        roll = a1 + a2
-        return roll - tan_w if m == 0 else (tan_w - roll) * p.ratio
+    # ---- over a revolution, and the exact mean (:mod:`._revolution`) ------------------------------
+    revolution_angles = _revolution.revolution_angles
+    revolution = _revolution.revolution
+    mean = _revolution.mean
+    _fault_mean_change = _revolution.fault_mean_change
+    _edge_angles = _revolution.edge_angles
 
 
 def mesh_stiffness(pair: GearPair, theta: Float[ArrayLike, "..."], **options) -> Float[Array, "..."]:

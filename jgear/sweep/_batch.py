@@ -41,7 +41,6 @@ class SweepModel:
 
     def __init__(self, spec: SweepSpec):
         from ..case import build_mesh, build_model, faults_from_case, load_case
-        from ..faults import FourierGearError
 
         case = load_case(spec.case_path) if spec.case_path is not None else None
         if case is None:
@@ -62,7 +61,7 @@ class SweepModel:
 
             def make(s, k=k, where=where):
                 try:
-                    return faults_from_case([{**k.fault, k.severity: s}], case.pair)[0]
+                    return faults_from_case([{**k.fault, k.severity: s}], case.pair).in_case_order()[0]
                 except CaseError as e:
                     msg = str(e).replace("fault[0]", where)
                     raise CaseError(f"{msg} (at {k.severity} = {s:g})") from None
@@ -92,8 +91,9 @@ class SweepModel:
                 self.slots.append(None)
                 continue
             j, d = dk
-            f = faults0[n_base + j]
-            if isinstance(f, FourierGearError):
+            group, g = faults0.order[n_base + j]
+            f = getattr(faults0, group)[g]
+            if group == "gear_errors":
                 self.slots.append(("error", _index_of(self.model.mesh.errors, f), d))
             else:
                 self.slots.append(("stiffness", _index_of(mesh0.faults, f), d))

@@ -12,6 +12,8 @@
 from ._error import frf_error as frf_error
 from ._error import frf_residual as frf_residual
 from ._error import residual_weight as residual_weight
+from ._files import SupportUpdate as SupportUpdate
+from ._files import update_files as update_files
 from ._fit import FitResult as FitResult
 from ._fit import fit_support as fit_support
 from ._fit import fit_support_jit as fit_support_jit

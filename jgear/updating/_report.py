@@ -37,7 +37,7 @@ def response_spectra(models: dict, duration: float, sample_rate: float, transien
     return out
 
 
-def natural_frequencies(models: dict) -> dict:
+def damped_frequencies(models: dict) -> dict:
     """{label: damped natural frequencies (Hz, ascending)} of each model linearised at its mean mesh stiffness
     (:func:`jgear.dynamics.natural_frequencies`, rigid modes dropped)."""
     from ..dynamics import natural_frequencies as modes

@@ -1,4 +1,5 @@
-"""Gear errors as Fourier series of the gear angle (Lees, Friswell & Litak 2011).
+"""Gear errors as Fourier series of the gear angle (Lees, Friswell & Litak 2011): an excitation of the dynamics
+(the transmission error the mesh interface adds to the approach), not a fault of the tooth the stiffness reads.
 
 Lees et al. write the errors of gear i as e_i(φ_i) = Σ_n α_in cos(n φ_i + β_in), in radians of tooth phase
 (N φ − e(φ) counts the teeth through the mesh), so the constraint is N₂φ₂ + N₃φ₃ = e₂(φ₂) + e₃(φ₃). A tooth-phase
@@ -18,11 +19,12 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
+from .._members import member_index
 from ..errors import CaseError
-from ._base import AbstractFault, concrete
+from ..faults._base import check_severities, concrete
 
 
-class FourierGearError(AbstractFault):
+class FourierGearError(eqx.Module):
     """e(φ) = Σ_k a_k cos(n_k φ + β_k), m along the line of action, φ the member's angle (rad).
 
     Args:
@@ -32,13 +34,12 @@ class FourierGearError(AbstractFault):
     """
 
     member: str = eqx.field(static=True)
-    tooth: None = eqx.field(static=True)
     harmonics: tuple[int, ...] = eqx.field(static=True)
     amplitudes: Float[Array, " K"]
     phases: Float[Array, " K"]
 
     def __init__(self, member, harmonics, amplitudes, phases=None):
-        self.member, self.tooth = member, None
+        self.member = member
         self.harmonics = tuple(int(n) for n in np.atleast_1d(harmonics))
         if any(n < 1 for n in self.harmonics):
             raise CaseError(f"fault.harmonics: orders must be positive integers, got {self.harmonics}")
@@ -47,8 +48,10 @@ class FourierGearError(AbstractFault):
         if self.amplitudes.shape != (len(self.harmonics),) or self.phases.shape != self.amplitudes.shape:
             raise CaseError("fault.amplitudes: need one amplitude and one phase per harmonic")
 
-    def severities(self):
-        return {"amplitude": self.amplitudes}
+    def check(self) -> None:
+        """Concrete bounds (raise :class:`CaseError` naming the key): the member, finite amplitudes >= 0."""
+        member_index(self.member)
+        check_severities(f"fault.{type(self).__name__}", {"amplitude": self.amplitudes})
 
     def __call__(self, angle: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """e(φ), m."""
