@@ -1,4 +1,3 @@
-import math
 import os
 
 # Under pytest-xdist (README's test command runs 2 workers) each worker gets a single-threaded XLA CPU runtime: two
@@ -15,15 +14,15 @@ if os.environ.get("JGEAR_TEST_XLA_O0") == "1":
 
 import jax
 import pytest
-
-import jgear
+from pairs import make_pair_23_84
 
 jax.config.update("jax_numpy_rank_promotion", "allow")
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def pair_23_84():
-    return jgear.GearPair((23, 84), 2e-3, math.radians(20.0), 0.02, bore_radius=(0.008, 0.030))
+    """The 23/84 pair (:func:`make_pair_23_84`), one for the whole session (a GearPair is immutable)."""
+    return make_pair_23_84()
 
 
 # pytest-xdist (--dist loadfile) hands out files in collection order: the longest files first, so that no long file

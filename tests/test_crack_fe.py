@@ -7,6 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from pairs import make_pair_23_84
 from reference_fault_quad import tooth_compliance_ref
 from scipy.integrate import quad
 
@@ -17,9 +18,7 @@ from jgear.stiffness import MeshStiffness
 from jgear.stiffness._single import single_tooth_compliance
 from jgear.tooth._foundation import load_line_distance
 
-
-def _pair():
-    return GearPair((23, 84), 2e-3, bore_radius=(0.008, 0.030))
+_pair = make_pair_23_84
 
 
 def _tooth(pair, member, depth, n=7, **kw):

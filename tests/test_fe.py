@@ -10,7 +10,6 @@ pytest.importorskip("triangle")
 from skfem import FacetBasis, LinearForm, asm
 
 from jgear.fe import CrackSpec, ElasticModel, fe_tooth_compliance, triangulate
-from jgear.geometry import GearPair
 from jgear.stiffness import SainsotFoundation, tooth_compliance
 
 E, NU, P = 2.06e5, 0.3, 100.0  # MPa, -, N (the FE works in mm)
@@ -74,8 +73,8 @@ def test_clamped_cantilever_tends_to_the_timoshenko_beam():
 
 
 @pytest.fixture(scope="module")
-def pair():
-    return GearPair((23, 84), 2e-3, bore_radius=(0.008, 0.030))
+def pair(pair_23_84):
+    return pair_23_84
 
 
 def _jgear(pair, member, alpha1):

@@ -10,7 +10,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import jgear
 from jgear.dynamics import AdaptiveStepping, ConstantStiffness, MeshInterface, TorsionalPair, mesh_harmonic, simulate
 from jgear.dynamics._periodic import orbit_response, periodic_orbit, poincare_section, speed_sweep, state_scale
 from jgear.errors import JGearError
@@ -85,8 +84,8 @@ def test_shooting_matches_the_closed_form_harmonic_response_and_floquet_multipli
 
 
 @pytest.fixture(scope="module")
-def tvms_model():
-    pair = jgear.GearPair((23, 84), 2e-3, math.radians(20.0), 0.02, bore_radius=(0.008, 0.030))  # conftest's 23/84
+def tvms_model(pair_23_84):
+    pair = pair_23_84
     mesh = MeshInterface(tabulate(MeshStiffness(pair)), 84 / 23)
     return TorsionalPair(mesh, J, pair.base_radius, LOAD, 1500 * 2 * math.pi / 60, 0.05, 23)
 

@@ -17,6 +17,7 @@ import tomllib
 import numpy as np
 import pytest
 import tomli_w
+from pairs import make_pair_23_84
 
 from jgear.case import example_case_path
 from jgear.cli import main
@@ -229,12 +230,11 @@ def test_sampled_mesh_solve_is_diffrax_steps_with_friction_backlash_and_a_crack(
 
     import jax
 
-    import jgear
     from jgear.dynamics import BendingTorsionPair, GridStepping, MeshInterface, _fixed_grid, simulate
     from jgear.faults import RootCrack
     from jgear.stiffness import MeshStiffness, tabulate
 
-    pair = jgear.GearPair((23, 84), 2e-3, face_width=0.02, bore_radius=(0.008, 0.03))
+    pair = make_pair_23_84()
     table = tabulate(MeshStiffness(pair, faults=(RootCrack("pinion", 0, 1.5e-3),)))
     model = BendingTorsionPair(MeshInterface(table, 84 / 23, 1e-6), (0.22, 1.9), (4.86e-5, 3.51e-3),
                                pair.base_radius, 1e8, 1e3, 20.0 / float(pair.base_radius[0]),

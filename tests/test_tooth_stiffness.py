@@ -5,6 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
+from pairs import make_pair_23_84
 from reference_quad import tooth_parts
 
 from jgear import GearPair
@@ -101,11 +102,9 @@ def test_rigid_body_anchor_values():
 
 def test_scaling_with_width_and_modulus():
     # every component ∝ 1/(E L): k is linear in E and in b (load-independent model)
-    p = GearPair((23, 84), 2e-3, math.radians(20), 0.02, bore_radius=(0.008, 0.03))
-    k0 = float(MeshStiffness(p).mean())
-    k_b = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.03, bore_radius=(0.008, 0.03))).mean())
-    k_e = float(MeshStiffness(GearPair((23, 84), 2e-3, math.radians(20), 0.02, young=1e11,
-                                       bore_radius=(0.008, 0.03))).mean())
+    k0 = float(MeshStiffness(make_pair_23_84()).mean())
+    k_b = float(MeshStiffness(make_pair_23_84(face_width=0.03)).mean())
+    k_e = float(MeshStiffness(make_pair_23_84(young=1e11)).mean())
     assert k_b == pytest.approx(1.5 * k0, rel=1e-12)
     assert k_e == pytest.approx(k0 * 1e11 / 2.06e11, rel=1e-12)
 
