@@ -83,7 +83,8 @@ BAD = [
     ("gap", RECORD, dict(edit=lambda lines: lines.pop(400)), ["signal.csv", "evenly spaced", "row 400"]),
     ("no_file", RECORD.replace("signal.csv", "missing.csv"), None, ["missing.csv", "record.file"]),
     ("bad_gzip", RECORD.replace("signal.csv", "signal.csv.gz"), "garbage", ["signal.csv.gz", "gzip"]),
-    ("suffix", RECORD.replace("signal.csv", "signal.txt"), None, ["record.file", ".csv"]),
+    ("suffix", RECORD.replace("signal.csv", "signal.wav"), None, ["record.file", ".csv"]),
+    ("headerless", RECORD.replace("signal.csv", "signal.txt"), None, ["record.columns", "missing key"]),
     ("no_file_key", RECORD.replace('file = "signal.csv"\n', ""), None, ["record.file", "missing key"]),
     ("no_rate_key", RECORD.replace(f"sample_rate = {FS}\n", ""), None, ["record.sample_rate", "missing key"]),
     ("no_channel_key", RECORD.replace(f'channel = "{CHANNEL}"\n', ""), None, ["record.channel", "missing key"]),
@@ -130,6 +131,22 @@ def test_read_record_csv_and_gzip(tmp_path):
     assert b.source.endswith("signal.csv.gz")
     np.testing.assert_array_equal(a.values, b.values)
 
+
+
+def test_read_record_headerless_columns_in_volts(tmp_path):
+    """The pair's record goes through the one reader of every record: headerless columns named by
+    ``record.columns`` (time from 0), volts divided by ``record.sensitivity``; the same samples as the CSV."""
+    write_signal(tmp_path / "signal.csv")
+    csv = read_record(load_case(write_case(tmp_path, RECORD)), KNOWN)
+    volts = 0.1 * csv.values
+    np.savetxt(tmp_path / "signal.txt", np.column_stack([volts, 0.5 * volts]), fmt="%.12g")
+    table = RECORD.replace("signal.csv", "signal.txt") + f'columns = ["{CHANNEL}", "dte"]\nsensitivity = 0.1\n'
+    txt = read_record(load_case(write_case(tmp_path, table)), KNOWN)
+    assert txt.time[0] == 0.0 and txt.time[1] == pytest.approx(1 / FS) and txt.source.endswith("signal.txt")
+    np.testing.assert_allclose(txt.values, csv.values, rtol=1e-10, atol=1e-12)
+    with pytest.raises(CaseError, match="record.channel: the diagnosis of a pair reads one channel"):
+        read_record(load_case(write_case(tmp_path, table.replace(f'channel = "{CHANNEL}"',
+                                                                 f'channel = ["{CHANNEL}", "dte"]'))), KNOWN)
 
 def test_read_record_path_relative_to_the_case(tmp_path, monkeypatch):
     (tmp_path / "data").mkdir()

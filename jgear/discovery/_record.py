@@ -1,22 +1,22 @@
-"""The measured record of a case's ``[record]`` table: read and checked at the boundary.
+"""The measured record of a case's ``[record]`` (and ``[baseline]``) table: read and checked at the boundary.
 
-``[record]`` names a CSV file (``.csv`` or gzip-compressed ``.csv.gz``, relative to the case file's folder) whose
-header is ``time,<channel>[,...]``, the sample rate and the channel to diagnose. Every problem raises
+One reader for every record (:func:`read_measured`'s file reading): ``.csv`` / ``.csv.gz`` with the header
+``time,<column>[,...]``, or headerless ``.txt`` / ``.dat`` files of whitespace- or comma-separated columns named by
+``columns``, or a ``.zip`` holding one such file; paths relative to the case file's folder. Every problem raises
 :class:`~jgear.errors.CaseError` with one line naming the key (``record.sample_rate``) or the file, and the bound:
 
 - no ``[record]`` table; ``record.file`` / ``record.sample_rate`` / ``record.channel`` missing or of the wrong type;
-- a file that cannot be read, is not CSV, has no ``time`` first column or no data rows;
-- a channel that is not a column of the file, or that jgear's models cannot produce (the known ones are listed);
-- a non-numeric, NaN or infinite cell in the time column or the channel (the first bad row is named);
-- a time column that is not strictly increasing and evenly spaced;
-- a file whose rate (the time column's step) disagrees with ``record.sample_rate`` by more than 1e-6 relative;
-- a record shorter than ``min_revolutions`` pinion revolutions at ``operating.pinion_speed_rpm``.
+- a file that cannot be read, of another kind, without a ``time`` first column (with a header) or without data rows;
+- a channel that is not a column of the file, or (:func:`read_record`) that jgear's models cannot produce;
+- a non-numeric, NaN or infinite cell in the time column or a channel (the first bad row is named);
+- a time column that is not strictly increasing and evenly spaced, or whose rate disagrees with
+  ``record.sample_rate`` by more than 1e-6 relative;
+- a record shorter than ``min_revolutions`` revolutions.
 
-:func:`read_measured` reads records as they come from a real acquisition (``[record]`` or ``[baseline]`` with the
-keys ``columns``, ``locations``, ``sensitivity``, ``tachometer`` as well): ``.csv`` / ``.csv.gz`` with the header
-above, or headerless ``.txt`` / ``.dat`` files of whitespace- or comma-separated columns named by ``columns``, or a
-``.zip`` holding one such file; several channels; volts scaled to m/s² by ``sensitivity``; a tachometer column
-turned into pulse times and shaft angles (:mod:`jgear.signals._tachometer`), the record cropped to the pulses.
+:func:`read_record` gives the one channel the diagnosis of a pair compares with its model (the file's time kept);
+:func:`read_measured` gives a real acquisition's record: several channels, volts scaled to m/s² by
+``sensitivity``, a tachometer column turned into pulse times and shaft angles (:mod:`jgear.signals._tachometer`),
+the record cropped to the pulses.
 """
 
 from __future__ import annotations
@@ -58,44 +58,21 @@ class Record:
         return self.values.size / self.sample_rate
 
 
-@dataclasses.dataclass(frozen=True)
-class RecordSettings:
-    """The checked keys of ``[record]``: the resolved file path, the sample rate (Hz) and the channel name."""
-
-    file: Path
-    sample_rate: float
-    channel: str
-
-
-def record_settings(case) -> RecordSettings:
-    """Check the keys of the case's ``[record]`` table (no file is opened). Cheap: run it before building a model."""
-    table = case.record
-    if table is None:
+def record_settings(case) -> "MeasuredSettings":
+    """Check the keys of the case's ``[record]`` for the single-pair diagnosis (:func:`measured_settings`, one
+    channel, no tachometer: the single pair runs at its nominal speed). No file is opened; cheap: run it before
+    building a model."""
+    if getattr(case, "record", None) is None:
         raise CaseError("record: missing table [record] (diagnose needs a measured record)")
-    if not isinstance(table, dict):
-        raise CaseError("record: expected a table [record]")
-    for key, what in (("file", "the CSV file of the measured record"), ("sample_rate", "Hz"),
-                      ("channel", "the measured channel, e.g. \"pinion_y_acceleration\"")):
-        if key not in table:
-            raise CaseError(f"record.{key}: missing key ({what})")
-    file = table["file"]
-    if not isinstance(file, str) or not file.strip():
-        raise CaseError(f"record.file: expected a file name (string), got {file!r}")
-    name = file.strip()
-    if not (name.lower().endswith(".csv") or name.lower().endswith(".csv.gz")):
-        raise CaseError(f"record.file: expected a .csv or .csv.gz file, got {file!r}")
-    fs = table["sample_rate"]
-    if isinstance(fs, bool) or not isinstance(fs, (int, float)):
-        raise CaseError(f"record.sample_rate: expected a number (Hz), got {fs!r}")
-    if not math.isfinite(fs) or not fs > 0:
-        raise CaseError(f"record.sample_rate: must be a finite number > 0 (Hz), got {fs!r}")
-    channel = table["channel"]
-    if not isinstance(channel, str) or not channel.strip():
-        raise CaseError(f"record.channel: expected a channel name (string), got {channel!r}")
-    path = Path(name)
-    if not path.is_absolute():
-        path = Path(case.source).parent / path
-    return RecordSettings(path, float(fs), channel.strip())
+    settings = measured_settings(case, "record")
+    if len(settings.channels) != 1:
+        raise CaseError(f"record.channel: the diagnosis of a pair reads one channel, got {len(settings.channels)} "
+                        f"({', '.join(settings.channels)})")
+    if settings.tachometer is not None:
+        raise CaseError("record.tachometer: the diagnosis of a pair uses the nominal speed "
+                        "(operating.pinion_speed_rpm); a tachometer needs a [baseline] record (the diagnosis of a "
+                        "train)")
+    return settings
 
 
 def _pinion_speed(case) -> float:
@@ -192,48 +169,36 @@ def _check_time(path, t: np.ndarray, fs: float, where: str = "record") -> None:
 
 
 def read_record(case, known_channels: Iterable[str], min_revolutions: float = 10.0) -> Record:
-    """Read and check the measured record of ``case`` (a :class:`jgear.case.Case` with a ``[record]`` table).
+    """Read and check the measured record of ``case`` (a :class:`jgear.case.Case` with a ``[record]`` table) for the
+    diagnosis of a pair: the file as :func:`read_measured` reads it (a CSV with its time column, or headerless
+    columns named by ``record.columns``, or a zip of one), one channel, scaled by ``record.sensitivity`` if given;
+    time from the file's time column (else from 0).
 
     ``known_channels``: the channels jgear's models produce (``record.channel`` must be one of them and a column of
-    the file). Raises :class:`~jgear.errors.CaseError` with one line naming the key or the file.
+    the file). The record must hold ``min_revolutions`` pinion revolutions at ``operating.pinion_speed_rpm``.
+    Raises :class:`~jgear.errors.CaseError` with one line naming the key or the file.
     """
     settings = record_settings(case)
     known = sorted(set(known_channels))
-    path, fs, channel = settings.file, settings.sample_rate, settings.channel
+    channel, fs = settings.channels[0], settings.sample_rate
     if channel not in known:
         raise CaseError(f"record.channel: {channel!r} is not a channel the models produce (known: "
                         f"{', '.join(known) or 'none'})")
     rpm = _pinion_speed(case)
-    text = _open_text(path)
-    names, start = _header(path, text)
-    if channel not in names:
-        others = ", ".join(names[1:]) or "none"
-        raise CaseError(f"{path}: no column {channel!r} (record.channel); the file's columns after time: {others}")
-    body = text[start:]
-    if not body.strip():
-        raise CaseError(f"{path}: no data rows after the header")
-    columns = {"time": 0, channel: names.index(channel)}
-    try:
-        data = np.loadtxt(io.StringIO(body), delimiter=",", usecols=tuple(columns.values()), ndmin=2,
-                          dtype=np.float64, comments=None)
-    except ValueError:
-        raise _first_bad_cell(path, body, columns, len(names)) from None
-    if data.shape[0] != body.strip().count("\n") + 1 or not np.all(np.isfinite(data)):
-        raise _first_bad_cell(path, body, columns, len(names)) from None
-    del text, body
-    t, x = np.ascontiguousarray(data[:, 0]), np.ascontiguousarray(data[:, 1])
-    n = t.size
+    source, cols, t = _read_columns(settings, [channel])
+    x = cols[channel]
+    n = x.size
     if n < 2:
-        raise CaseError(f"{path}: {n} data row; a record needs at least two samples")
-
-    _check_time(path, t, fs)
+        raise CaseError(f"{source}: {n} data row; a record needs at least two samples")
+    if settings.sensitivity is not None:
+        x = x / settings.sensitivity
     duration = n / fs
     needed = min_revolutions * 60.0 / rpm
     if duration < needed:
-        raise CaseError(f"{path}: the record holds {duration:.4g} s = {duration * rpm / 60.0:.3g} pinion revolutions "
-                        f"at operating.pinion_speed_rpm = {rpm:g}; diagnose needs at least {min_revolutions:g} "
-                        f"({needed:.4g} s)")
-    return Record(t, x, fs, channel, str(path))
+        raise CaseError(f"{source}: the record holds {duration:.4g} s = {duration * rpm / 60.0:.3g} pinion "
+                        f"revolutions at operating.pinion_speed_rpm = {rpm:g}; diagnose needs at least "
+                        f"{min_revolutions:g} ({needed:.4g} s)")
+    return Record(np.arange(n) / fs if t is None else t, x, fs, channel, source)
 
 
 # --- records as they come: several channels, volts, headerless text, zip archives, a tachometer -------------------
@@ -413,8 +378,9 @@ def _parse(source: str, body: str, names: list[str], wanted: list[str], delimite
     return {c: np.ascontiguousarray(data[:, k]) for k, c in enumerate(columns)}
 
 
-def _read_columns(settings: MeasuredSettings, wanted: list[str]) -> tuple[str, dict[str, np.ndarray]]:
-    """(source, {column: samples}) of the record file, with the time column checked for a file with a header."""
+def _read_columns(settings: MeasuredSettings, wanted: list[str]) -> tuple[str, dict, np.ndarray | None]:
+    """(source, {column: samples}, the time column) of the record file; the time column (checked) of a file with a
+    header, None for headerless columns."""
     where, path = settings.where, settings.file
     kind = SUFFIXES[_suffix(path.name)]
     if kind == "zip":
@@ -442,7 +408,7 @@ def _read_columns(settings: MeasuredSettings, wanted: list[str]) -> tuple[str, d
         t = cols.pop("time")
         if t.size >= 2:
             _check_time(source, t, settings.sample_rate, where)
-        return source, cols
+        return source, cols, t
     begin, comment_lines = _skip_comments(text)
     body = text[begin:]
     first = next((line for line in body.splitlines() if line.strip()), "")
@@ -453,7 +419,7 @@ def _read_columns(settings: MeasuredSettings, wanted: list[str]) -> tuple[str, d
         raise CaseError(f"{source}: {'too few' if ncol < len(names) else 'too many'} columns: the first data row "
                         f"has {ncol}, {where}.columns names {len(names)} ({', '.join(names)})")
     cols = _parse(source, body, names, wanted, delimiter, comment_lines + 1, f"{where}.columns names")
-    return source, cols
+    return source, cols, None
 
 
 def read_measured(case, table: str = "record", min_revolutions: float = 0.0) -> MeasuredRecord:
@@ -478,7 +444,7 @@ def read_measured(case, table: str = "record", min_revolutions: float = 0.0) -> 
     where = s.where
     tach = s.tachometer
     wanted = [*s.channels, *([tach.column] if tach is not None else [])]
-    source, cols = _read_columns(s, wanted)
+    source, cols, _ = _read_columns(s, wanted)
     fs = s.sample_rate
     values = np.stack([cols[c] for c in s.channels])
     if s.sensitivity is not None:
