@@ -56,7 +56,7 @@ def record(name: str, faults=(), seed: int = 2, duration: float = DURATION):
 
 
 def diagnosis(name: str, faults=(), seed: int = 2):
-    return _cached(("report", name), lambda: diagnose_train(GEARS, tt.RATIOS, record(name, faults, seed), baseline()))
+    return _cached(("report", name), lambda: diagnose_train(GEARS, tt.RATIOS, record(name, faults, seed), baseline()).report)
 
 
 def _summary(report) -> str:
@@ -162,7 +162,7 @@ def test_record_with_nan_is_an_error():
     bad = values.copy()
     bad[1, bad.shape[1] // 3] = np.nan
     with pytest.raises(JGearError, match="NaN"):
-        report = diagnose_train(GEARS, tt.RATIOS, (bad, fs, angle), baseline())
+        report = diagnose_train(GEARS, tt.RATIOS, (bad, fs, angle), baseline()).report
         pytest.fail("no error; the report: " + _summary(report))
 
 

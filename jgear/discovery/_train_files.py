@@ -14,10 +14,7 @@ from ..errors import CaseError, JGearError
 from ..io import Outputs, stage
 from ._record import MeasuredRecord, measured_settings, read_measured
 from ._train_lines import GearSpec
-from ._train_search import TrainSettings, diagnose_train
-
-PUBLIC = ("cause", "stage", "member", "teeth", "shaft", "tooth", "parameters", "misfit_baseline", "misfit_extended",
-          "gain", "findings", "candidates", "unexplained", "calibration", "threshold")
+from ._train_search import TrainDiagnosis, TrainSettings, diagnose_train
 
 
 def train_gears(case) -> list[GearSpec]:
@@ -72,8 +69,7 @@ def diagnose_train_files(case_path: str | Path, out: str | Path, report: str | P
     ratios = dict(zip(case.shafts, case.speed_ratios))
     result = diagnose_train(gears, ratios, _triplet(rec, nominal), _triplet(base, nominal), settings,
                             progress=stage)
-    public = {k: result[k] for k in PUBLIC}
-    public["channels"] = list(rec.channels)
+    public = {**result.report, "channels": list(rec.channels)}
     stage("writing the report")
     try:
         with staged:
@@ -128,17 +124,17 @@ def train_markdown(report: dict, figure: str | None, title: str, tsa_figure: str
     return "\n".join(lines)
 
 
-def plot_train_diagnosis(result: dict, gears: list[GearSpec], path) -> None:
+def plot_train_diagnosis(result: TrainDiagnosis, gears: list[GearSpec], path) -> None:
     """Per shaft: the record's line power over the healthy prediction (dB) before and after the findings, the
     finding's gear's lines marked — the change the baseline does not explain, at a glance."""
     from ..plotting import pyplot
 
     plt = pyplot()
-    shafts = result["_shafts"]
+    shafts = result.shafts
     fig, axes = plt.subplots(2, len(shafts), figsize=(5 * len(shafts), 6), squeeze=False)
-    found = {(f["stage"], f["member"]) for f in result["findings"]}
+    found = {(f["stage"], f["member"]) for f in result.report["findings"]}
     for col, (name, sl) in enumerate(shafts.items()):
-        for row, data in enumerate((sl.halves, result["_residual"][name])):
+        for row, data in enumerate((sl.halves, result.residual[name])):
             ax = axes[row, col]
             excess = 10 * np.log10(np.mean(np.abs(data) ** 2, axis=(0, 1)) / sl.variance.mean(0))
             ax.plot(sl.orders, excess, ".", ms=2, color="0.6", label="all lines")
@@ -158,14 +154,14 @@ def plot_train_diagnosis(result: dict, gears: list[GearSpec], path) -> None:
     plt.close(fig)
 
 
-def plot_finding_tsa(result: dict, gears: list[GearSpec], path) -> None:
+def plot_finding_tsa(result: TrainDiagnosis, gears: list[GearSpec], path) -> None:
     """The strongest finding's gear over one revolution of its shaft (its sideband lines only, first channel):
     record, calibrated baseline and the extended model; without a finding, the first gear of the slowest shaft."""
     from ..plotting import pyplot
 
     plt = pyplot()
-    shafts = result["_shafts"]
-    top = result["findings"][0] if result["findings"] else None
+    shafts = result.shafts
+    top = result.report["findings"][0] if result.report["findings"] else None
     if top is not None:
         index = next(i for i, g in enumerate(gears) if (g.stage, g.member) == (top["stage"], top["member"]))
     else:
@@ -182,7 +178,7 @@ def plot_finding_tsa(result: dict, gears: list[GearSpec], path) -> None:
 
     record = wave(sl.halves[:, 0][:, fam.position].mean(0))
     baseline = wave(np.sqrt(sl.gain[0]) * sl.baseline.lines[0, fam.order])
-    residual = result["_residual"][g.shaft][:, 0][:, fam.position].mean(0)
+    residual = result.residual[g.shaft][:, 0][:, fam.position].mean(0)
     model = wave(sl.halves[:, 0][:, fam.position].mean(0) - residual)
     teeth = np.arange(n) / n * g.teeth
     fig, ax = plt.subplots(figsize=(10, 4))

@@ -161,10 +161,22 @@ def _describe(c: _Candidate, spec: GearSpec) -> dict:
             **({"seen_on_faster_shaft_gain": c.evidence_gain} if c.evidence_gain is not None else {})}
 
 
+@dataclasses.dataclass(frozen=True)
+class TrainDiagnosis:
+    """:func:`diagnose_train`'s result: ``report`` (the JSON report's keys), ``shafts`` ({shaft: ShaftLines}, the
+    calibrated lines) and ``residual`` ({shaft: (2, C, L) complex}, each half's lines minus what the findings
+    explain)."""
+
+    report: dict
+    shafts: dict
+    residual: dict
+
+
 def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, baseline,
-                   settings: TrainSettings = TrainSettings(), progress=None) -> dict:
-    """The report (design.md's train contract) of ``record`` against the healthy ``baseline``: each a
-    (values (C, n) m/s², sample_rate Hz, input-shaft angle (n,) rad) triplet of the same channels."""
+                   settings: TrainSettings = TrainSettings(), progress=None) -> "TrainDiagnosis":
+    """The diagnosis of ``record`` against the healthy ``baseline``, each a (values (C, n) m/s², sample_rate Hz,
+    input-shaft angle (n,) rad) triplet of the same channels: its report (design.md's train contract) and, for the
+    figures, the shafts' lines and what the findings leave of them."""
     say = progress or (lambda msg: None)
     for name, (values, fs, angle) in (("record", record), ("baseline", baseline)):
         if not (np.all(np.isfinite(values)) and np.all(np.isfinite(angle))):
@@ -240,6 +252,4 @@ def diagnose_train(gears: list[GearSpec], ratios: dict[str, float], record, base
                                    "shaft_speed_hz": list(sl.speeds)} for s, sl in shafts.items()},
                   threshold={"min_gain": threshold, "baseline_at_other_operating_point": bool(other_speed),
                              "speed_ratio": rec_speed / base_speed, "carrier_level_db": level_db})
-    report["_shafts"] = shafts  # for figures; removed before writing
-    report["_residual"] = residual
-    return report
+    return TrainDiagnosis(report, shafts, residual)
