@@ -147,6 +147,8 @@ def test_the_optimisers_see_the_problems_residual_and_jacobian(crack_problem):
     args = (jnp.asarray(prob.candidates.index(cand)), jnp.asarray(2.0), jnp.asarray(x.size))
     fun = HostResidual(prob)
     r, jac = prob.residual(cand, x, 2), prob.jacobian(cand, x, 2)
+    primal, _ = prob.residual_and_jacobian(cand, x, 2)  # the Jacobian's own solve gives the same residual
+    np.testing.assert_allclose(primal, r, rtol=1e-9, atol=1e-10 * np.abs(r).max())  # two compiled solves: rounding
     np.testing.assert_array_equal(np.asarray(fun(jnp.asarray(y), args)), r)
     full = np.asarray(jax.jacfwd(fun)(jnp.asarray(y), args))
     np.testing.assert_allclose(full[:, :x.size], jac, rtol=1e-12, atol=1e-12 * np.abs(jac).max())

@@ -256,6 +256,15 @@ class RecordKeys:
     tachometer: TachometerKeys | None
 
 
+def _positive_number(v, key: str, unit: str) -> float:
+    """``v`` as a float, or the error naming ``key``: not a number, or not finite and > 0."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise CaseError(f"{key}: expected a number ({unit}), got {v!r}")
+    if not math.isfinite(v) or not v > 0:
+        raise CaseError(f"{key}: must be a finite number > 0 ({unit}), got {v!r}")
+    return float(v)
+
+
 def _names(v, where: str, what: str, allow_single: bool = True) -> tuple[str, ...]:
     """A name or a non-empty list of distinct names (non-empty strings, stripped)."""
     items = [v] if isinstance(v, str) and allow_single else v
@@ -288,11 +297,7 @@ def check_record_table(table: dict[str, Any], where: str = "record",
         raise CaseError(f"{where}.file: expected a file name (string), got {file!r}")
     fs = table.get("sample_rate")
     if fs is not None:
-        if isinstance(fs, bool) or not isinstance(fs, (int, float)):
-            raise CaseError(f"{where}.sample_rate: expected a number (Hz), got {fs!r}")
-        if not math.isfinite(fs) or not fs > 0:
-            raise CaseError(f"{where}.sample_rate: must be a finite number > 0 (Hz), got {fs!r}")
-        fs = float(fs)
+        fs = _positive_number(fs, f"{where}.sample_rate", "Hz")
     channels = None
     if "channel" in table:
         v = table["channel"]
@@ -321,12 +326,7 @@ def check_record_table(table: dict[str, Any], where: str = "record",
                             f"({where}.channel); give one shaft per channel")
     sensitivity = None
     if "sensitivity" in table:
-        v = table["sensitivity"]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise CaseError(f"{where}.sensitivity: expected a number (volts per m/s^2), got {v!r}")
-        if not math.isfinite(v) or not v > 0:
-            raise CaseError(f"{where}.sensitivity: must be a finite number > 0 (volts per m/s^2), got {v!r}")
-        sensitivity = float(v)
+        sensitivity = _positive_number(table["sensitivity"], f"{where}.sensitivity", "volts per m/s^2")
     tachometer = None
     if "tachometer" in table:
         tachometer = _tachometer_keys(table["tachometer"], f"{where}.tachometer", shafts, columns, channels)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import JGearError
 from ..io import Outputs, stage, write_csv
+from ..io import parameter_name as _name
 from ..signals import PASSBAND, AcquisitionPlan, oversampling_factor
 from ..signals._acquisition import tabulate_and_prepare
 from ._assemble import build_mesh, build_model
@@ -34,11 +35,6 @@ class SimulatedRecord:
     rms_pinion_acceleration: float
     steps: int
     kind: str
-
-
-def _name(where: str, key: str) -> str:
-    """A parameter's name in an error: ``duration``, or ``--sample-rate`` for the command line (``where="--"``)."""
-    return where + (key.replace("_", "-") if where == "--" else key)
 
 
 def simulate_files(case_path: str | Path, out: str | Path, duration: float, sample_rate: float = 51200.0,

@@ -4,13 +4,14 @@ a figure) out, all or nothing. ``jgear stiffness`` calls this."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import jax
 import numpy as np
 
 from ..errors import JGearError
-from ..io import Outputs, write_csv
+from ..io import Outputs, parameter_name, write_csv
 from ._assemble import build_mesh, first_faulty_turn
 from ._faults import CaseFaults
 from ._schema import load_case
@@ -34,7 +35,7 @@ def stiffness_files(case_path: str | Path, out: str | Path, per_pitch: int = 64,
     that first meets a faulty gear tooth, with the pairs in contact and (with profile deviations) the static
     transmission error, written to the CSV ``out``; with ``plot`` the figure. Errors name the parameters, or the
     command-line options with ``where="--"``."""
-    name = lambda key: where + (key.replace("_", "-") if where == "--" else key)
+    name = functools.partial(parameter_name, where)
     if not 2 <= per_pitch <= MAX_PER_PITCH:
         raise JGearError(f"{name('per_pitch')}: must be an integer in [2, {MAX_PER_PITCH}], got {per_pitch}")
     outputs = Outputs({k: p for k, p in ((name("out"), out), (name("plot"), plot)) if p is not None},

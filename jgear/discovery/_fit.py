@@ -84,22 +84,28 @@ _prediction = eqx.filter_jit(_predict, compiler_options=OPTIMISED)
 
 
 def _residual(theta, sim, lib, data, tooth):
-    """Whitened residual of half A (real, stacked real/imaginary parts of both shafts), the gain profiled."""
-    pred, _ = _predict(theta, sim, lib, data, tooth)
+    """Whitened residual of half A (real, stacked real/imaginary parts of both shafts), the gain profiled, and the
+    solver's result code."""
+    pred, result = _predict(theta, sim, lib, data, tooth)
     _, g = data.chi2(pred, "a")
     r = [(data.a[j] - g * pred[j]) / jnp.sqrt(data.weight[j]) for j in range(2)]
     r = jnp.concatenate(r)
-    return jnp.concatenate([jnp.real(r), jnp.imag(r)])
+    return jnp.concatenate([jnp.real(r), jnp.imag(r)]), result
 
 
 @eqx.filter_jit(compiler_options=OPTIMISED)
 def _residual_and_jacobian(theta, tangents, sim, lib, data, tooth):
-    """(r, ∂r/∂c) at c = 0 for θ + c·T, by forward-mode differentiation through the solver. T has a fixed number of
-    rows per problem (the largest candidate's parameters plus the nuisances; unused rows are zero), so the
-    calibration and every candidate of a library share one compiled function."""
-    fun = lambda c: (_residual(theta + c @ tangents, sim, lib, data, tooth),) * 2
-    jac, r = jax.jacfwd(fun, has_aux=True)(jnp.zeros(tangents.shape[0]))
-    return r, jac
+    """(r, ∂r/∂c, result code) at c = 0 for θ + c·T, by forward-mode differentiation through the solver (r is its
+    primal: one solve gives both). T has a fixed number of rows per problem (the largest candidate's parameters plus
+    the nuisances; unused rows are zero), so the calibration and every candidate of a library share one compiled
+    function."""
+
+    def fun(c):
+        r, result = _residual(theta + c @ tangents, sim, lib, data, tooth)
+        return r, (r, result)
+
+    jac, (r, result) = jax.jacfwd(fun, has_aux=True)(jnp.zeros(tangents.shape[0]))
+    return r, jac, result
 
 
 class Problem:
@@ -159,7 +165,7 @@ class Problem:
         p = len(cand.names)
         pred, result = self.predict(cand, x[:p], x[p:], tooth)
         if result != 0:
-            return np.full(2 * self.data.size + (0 if self.box is None else len(NUISANCES)), np.inf)
+            return np.full(self.residual_size(), np.inf)
         _, g = self.data.chi2(tuple(pred), "a")
         r = np.concatenate([(np.asarray(self.data.a[j]) - float(g) * pred[j]) / np.sqrt(np.asarray(self.data.weight[j]))
                             for j in range(2)])
@@ -175,28 +181,37 @@ class Problem:
         outside = (nu < lo) | (nu > hi)
         return (nu - np.clip(nu, lo, hi)) / _BOX_WIDTH, np.diag(outside / _BOX_WIDTH)
 
-    def jacobian(self, cand, x, tooth, r=None, h: float = 1e-2) -> np.ndarray:
-        """∂r/∂x: forward-mode differentiation through the solver, or forward differences (step h in u) for a
-        candidate whose parameters move discontinuities of the model (``cand.smooth`` False: derivatives of a
-        fixed-grid solve do not see a moved tooth engagement)."""
+    def jacobian(self, cand, x, tooth) -> np.ndarray:
+        """∂r/∂x at x = (u, ν) (:meth:`residual_and_jacobian`)."""
+        return self.residual_and_jacobian(cand, x, tooth)[1]
+
+    def residual_and_jacobian(self, cand, x, tooth, h: float = 1e-2) -> tuple[np.ndarray, np.ndarray]:
+        """(r, ∂r/∂x): forward-mode differentiation through the solver, whose primal is r (one solve), or forward
+        differences (step h) for a candidate whose parameters move discontinuities of the model (``cand.smooth``
+        False: derivatives of a fixed-grid solve do not see a moved tooth engagement). A failed solve gives r = inf
+        and a zero Jacobian."""
         p = len(cand.names)
-        if cand.smooth:
-            lib, theta = self.theta(cand, x)
-            _, jac = _residual_and_jacobian(jnp.asarray(theta), jnp.asarray(self.tangents(cand)), self.sim, lib,
-                                            self.data, jnp.asarray(float(tooth)))
-            jac = np.asarray(jac)[:, :x.size]
-            if self.box is not None:
-                rows = np.zeros((len(NUISANCES), x.size))
-                rows[:, p:] = self._penalty(x[p:])[1]
-                jac = np.concatenate([jac, rows])
-            return jac
-        r = self.residual(cand, x, tooth) if r is None else r
-        cols = []
-        for i in range(x.size):
-            xi = np.array(x, float)
-            xi[i] += h
-            cols.append((self.residual(cand, xi, tooth) - r) / h)
-        return np.stack(cols, axis=1)
+        if not cand.smooth:
+            r = self.residual(cand, x, tooth)
+            if not np.all(np.isfinite(r)):
+                return r, np.zeros((r.size, x.size))
+            cols = []
+            for i in range(x.size):
+                xi = np.array(x, float)
+                xi[i] += h
+                cols.append((self.residual(cand, xi, tooth) - r) / h)
+            return r, np.stack(cols, axis=1)
+        lib, theta = self.theta(cand, x)
+        r, jac, result = _residual_and_jacobian(jnp.asarray(theta), jnp.asarray(self.tangents(cand)), self.sim, lib,
+                                                self.data, jnp.asarray(float(tooth)))
+        if int(result) != 0:
+            return np.full(self.residual_size(), np.inf), np.zeros((self.residual_size(), x.size))
+        r, jac = np.asarray(r), np.asarray(jac)[:, :x.size]
+        if self.box is not None:
+            rows, d = self._penalty(x[p:])
+            r = np.concatenate([r, rows])
+            jac = np.concatenate([jac, np.concatenate([np.zeros((len(NUISANCES), p)), d], axis=1)])
+        return r, jac
 
     def fit(self, cand, u0, nu0, tooth, steps: int, method: str = "lm"):
         """Fit (u, ν) from (u₀, ν₀) on half A; returns (u, ν, loss χ²_A / orders, optimiser steps).
@@ -230,13 +245,10 @@ class Problem:
         """The residual (and its Jacobian, zero-padded to ``n_tangents`` columns) at the padded y, for
         :class:`HostResidual` (NumPy in and out)."""
         cand, tooth, x = self.candidates[int(index)], int(tooth), np.asarray(y, float)[:int(nx)]
-        r = self.residual(cand, x, tooth)
         if not jacobian:
-            return r
-        jac = np.zeros((r.size, self.n_tangents))
-        if np.all(np.isfinite(r)):
-            jac[:, :x.size] = self.jacobian(cand, x, tooth, r)
-        return r, jac
+            return self.residual(cand, x, tooth)
+        r, jac = self.residual_and_jacobian(cand, x, tooth)
+        return r, np.pad(jac, ((0, 0), (0, self.n_tangents - x.size)))
 
 
 def _shapes(problem):

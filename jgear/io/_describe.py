@@ -1,4 +1,5 @@
-"""Describing file content in error messages without quoting it (a file named by mistake may hold anything)."""
+"""Naming things in error messages: file content described without quoting it (a file named by mistake may hold
+anything), parameters by the name the caller knows them by."""
 
 
 def describe_text(cell: str) -> str:
@@ -8,3 +9,9 @@ def describe_text(cell: str) -> str:
     if any(not (c.isalnum() or c.isspace()) for c in cell):
         kinds.append("other characters")
     return f"{len(cell)} characters: {', '.join(kinds)}" if cell else "empty"
+
+
+def parameter_name(where: str, key: str) -> str:
+    """A parameter's name in an error message: ``key`` under the prefix ``where`` (``"acquire."`` → ``acquire.key``;
+    the command line's ``"--"`` → ``--sample-rate`` for ``sample_rate``)."""
+    return where + (key.replace("_", "-") if where == "--" else key)

@@ -4,6 +4,7 @@ Markdown report with its two figures) out, all or nothing. ``jgear update`` call
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from pathlib import Path
@@ -15,7 +16,7 @@ import numpy as np
 from .._members import MEMBERS
 from ..case import build_mesh, build_model, load_case, support_matrices
 from ..errors import JGearError
-from ..io import Outputs, stage
+from ..io import Outputs, parameter_name, stage
 from ._case_update import updated_case_text
 from ._fit import fit_support_jit
 from ._measured import MeasuredFRF
@@ -45,7 +46,7 @@ class SupportUpdate:
 
 def _check_report_options(duration: float, sample_rate: float, transient: float, fm: float, where: str) -> None:
     """The simulated spectra's duration, sample rate and start-up of the report, against the mesh frequency."""
-    name = lambda key: where + (key.replace("_", "-") if where == "--" else key)
+    name = functools.partial(parameter_name, where)
     for key, v in (("duration", duration), ("sample_rate", sample_rate), ("transient", transient)):
         if not math.isfinite(v):
             raise JGearError(f"{name(key)}: must be a finite number, got {v:g}")
@@ -70,7 +71,7 @@ def update_files(case_path: str | Path, frf_path: str | Path, out: str | Path, m
 
     Every input and output is checked before the fit; an error leaves nothing written. Errors name the parameters,
     or the command-line options with ``where="--"``."""
-    name = lambda key: where + (key.replace("_", "-") if where == "--" else key)
+    name = functools.partial(parameter_name, where)
     if member not in MEMBERS:
         raise JGearError(f"{name('member')}: one of {', '.join(MEMBERS)}, got {member!r}")
     m = MEMBERS.index(member)
