@@ -35,7 +35,10 @@ def tooth_compliance_ref(rb, rf, a2, a1, E, nu, L, crack=None, pit=None):
     x_inv, h_inv = _x(rb, a2, a_bot), _h(rb, a2, a_bot)      # involute root end
     if rf < rb:                                               # straight segment below base circle
         h1 = rb * np.sin(a2)
-        x_bot = rf * np.sqrt(1.0 - (h1 / rf) ** 2)            # rf*cos(a3)
+        # the segment starts on the centre line at the root circle, x = rf (not rf*cos(a3) = sqrt(rf^2 - h1^2), where
+        # its corners meet the root circle: the strip below rf is the fillet foundation's, docs/faults.md);
+        # where the root circle lies above the involute's root end, the beam starts there
+        x_bot = min(rf, x_inv)
     else:
         h1, x_bot = h_inv, x_inv
     pts = [x_inv]
@@ -100,9 +103,10 @@ def closed_form_healthy(rb, rf, a2, a1, E, nu, L):
     ks = quad(lambda a: 1.2 * (1.0 + nu) * c ** 2 * (a2 - a) * np.cos(a) / (E * L * D(a)),
               *lim, **QUAD)[0]
     ka = quad(lambda a: s ** 2 * (a2 - a) * np.cos(a) / (2.0 * E * L * D(a)), *lim, **QUAD)[0]
-    if rf < rb:  # segment x in [rf cos a3, rb cos a2], h1 = rb sin a2, M = rb - x cos a1
+    if rf < rb:  # segment x in [rf, rb cos a2] (empty if rf lies above), h1 = rb sin a2, M = rb - x cos a1
         h1 = rb * np.sin(a2)
-        x3, xb = rf * np.sqrt(1.0 - (h1 / rf) ** 2), rb * np.cos(a2)
+        xb = rb * np.cos(a2)
+        x3 = min(rf, xb)
         kb += ((rb - x3 * c) ** 3 - (rb - xb * c) ** 3) / (2.0 * E * L * h1 ** 3 * c)
         ks += 1.2 * c ** 2 * (xb - x3) / (G * 2.0 * h1 * L)
         ka += s ** 2 * (xb - x3) / (E * 2.0 * h1 * L)

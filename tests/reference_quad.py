@@ -42,10 +42,55 @@ def tooth_parts(alpha1, alpha2, rb, rf, E, nu, L):
     out = [quad(f, -alpha1, upper, **OPTS)[0] for f in (fb, fs, fa)]
     if rf < rb:  # constant-thickness segment from the root circle to the base circle
         h1 = rb * math.sin(alpha2)
-        x0 = math.sqrt(rf**2 - h1**2)
-        x1 = rb * math.cos(alpha2)
+        x1 = rb * math.cos(alpha2)  # the involute's base point on the centre line
+        # starts on the centre line at the root circle, x = rf (not sqrt(rf² − h1²) = rf cos α₃, where the segment's
+        # corners meet the root circle: the strip below rf is the fillet foundation's, docs/faults.md); empty where
+        # the root circle lies above the involute's base point
+        x0 = min(rf, x1)
         I1, A1 = 2 * h1**3 * L / 3, 2 * h1 * L
         out[0] += quad(lambda x: moment(x) ** 2 / (E * I1), x0, x1, **OPTS)[0]
         out[1] += 1.2 * math.cos(alpha1) ** 2 / (G * A1) * (x1 - x0)
         out[2] += math.sin(alpha1) ** 2 / (E * A1) * (x1 - x0)
     return out
+
+
+def rigid_mesh_extremes(teeth, module, pressure_angle, width, E=2.06e11, nu=0.3):
+    """(min single-pair, max double-contact) mesh stiffness in N/m of a standard pair (x = 0, h_a* = 1, c* = 0.25)
+    on a rigid body: Hertz πEL/(4(1−ν²)) in series with both teeth (tooth_parts), from the textbook geometry
+    (r = mz/2, r_b = r cos α, r_a = r + m, r_f = r − 1.25 m, α₂ = π/(2z) + inv α, contact along the line of action
+    between the tip circles); the extremes by bounded scalar minimisation (scipy), endpoints included."""
+    from scipy.optimize import minimize_scalar
+
+    z1, z2 = teeth
+    r = [module * z / 2 for z in teeth]
+    rb = [ri * math.cos(pressure_angle) for ri in r]
+    ra = [ri + module for ri in r]
+    rf = [ri - 1.25 * module for ri in r]
+    inv = math.tan(pressure_angle) - pressure_angle
+    a2 = [math.pi / (2 * z) + inv for z in teeth]
+    loa = (r[0] + r[1]) * math.sin(pressure_angle)  # T1T2
+    rho_start = loa - math.sqrt(ra[1] ** 2 - rb[1] ** 2)
+    rho_end = math.sqrt(ra[0] ** 2 - rb[0] ** 2)
+    pb = 2 * math.pi * rb[0] / z1
+    kh = 4 * (1 - nu**2) / (math.pi * E * width)
+
+    def pair(rho):  # rho: pinion roll length of the contact point
+        c = kh
+        for m, roll in ((0, rho), (1, loa - rho)):
+            c += sum(tooth_parts(roll / rb[m] - a2[m], a2[m], rb[m], rf[m], E, nu, width))
+        return 1 / c
+
+    def extreme(f, lo, hi, sign):
+        g = lambda x: sign * f(x)
+        grid = [lo + (hi - lo) * i / 40 for i in range(41)]
+        i = min(range(41), key=lambda j: g(grid[j]))
+        best = g(grid[i])
+        if 0 < i < 40:
+            res = minimize_scalar(g, bounds=(grid[i - 1], grid[i + 1]), method="bounded",
+                                  options=dict(xatol=1e-13))
+            best = min(best, res.fun)
+        return sign * best
+
+    kmin = extreme(pair, rho_end - pb, rho_start + pb, 1.0)
+    kmax = extreme(lambda x: pair(x) + pair(x + pb), rho_start, rho_end - pb, -1.0)
+    return kmin, kmax

@@ -52,7 +52,7 @@ def test_segment_closed_form_matches_quadrature():
     for a1 in (0.05, 0.2, 0.4):
         b, s, ax = root_segment_compliance(a1, a2, rb, rf)
         h1 = rb * math.sin(a2)
-        x0, x1 = math.sqrt(rf**2 - h1**2), rb * math.cos(a2)
+        x0, x1 = rf, rb * math.cos(a2)  # from the root circle on the centre line (docs/faults.md)
         xc = rb * (math.cos(a1) + (a1 + a2) * math.sin(a1))
         hc = rb * ((a1 + a2) * math.cos(a1) - math.sin(a1))
         from scipy.integrate import quad
@@ -62,8 +62,10 @@ def test_segment_closed_form_matches_quadrature():
         assert float(b) == pytest.approx(ref_b, rel=1e-11)
         assert float(s) == pytest.approx(1.2 * math.cos(a1) ** 2 * (x1 - x0) / (2 * h1) * 2, rel=1e-12)
         assert float(ax) == pytest.approx(math.sin(a1) ** 2 * (x1 - x0) / (2 * h1), rel=1e-12)
-    # and vanish when the root circle is outside the base circle
+    # and vanish when the root circle is outside the base circle, or between it and the involute's base point
+    # r_b cos α₂ on the centre line (the segment starts at x = r_f: empty there, continuous with r_f ≥ r_b)
     assert all(float(v) == 0.0 for v in root_segment_compliance(0.2, a2, rb, 1.01 * rb))
+    assert all(float(v) == 0.0 for v in root_segment_compliance(0.2, a2, rb, rb * (1 + math.cos(a2)) / 2))
 
 
 def test_sainsot_polynomial_vectors():
@@ -85,10 +87,16 @@ def test_hertz_closed_form():
 
 def test_rigid_body_anchor_values():
     # Yang–Lin/Tian with the root segment and a rigid body: self-computed anchors (scipy quad).
-    # max (double contact, smooth) to the 5 digits printed; the anchors' min is a sampled minimum next to the
-    # single-contact boundary, so it can only lie above the exact infimum: check exact ≤ anchor within 1e-3.
-    anchors = [((20, 40), 3e-3, 0.02, 6.063e8, 1.0095e9), ((50, 50), 2e-3, 0.02, 6.897e8, 1.1508e9),
-               ((19, 48), 3.2e-3, 0.0254, 7.746e8, 1.2911e9)]
+    # max (double contact, smooth) to the 5 digits printed; the anchors' min lies above the exact infimum (the
+    # 50/50 one is a sampled minimum next to the single-contact boundary): check exact ≤ anchor within 1e-3.
+    # 20/40 and 19/48 (r_f < r_b on the 20-, 40- and 19-tooth members) recomputed when the root segment came to
+    # start at x = r_f (docs/faults.md, "Where the healthy gap comes from"): reference_quad.rigid_mesh_extremes
+    # (textbook geometry, tooth_parts, bounded minimisation) gives min 6.27882e8 / 7.92457e8 (anchors rounded up)
+    # and max 1.04616e9 / 1.32506e9; with the old start x = r_f cos α₃ it gives min 6.0590e8 / 7.7415e8 (the old
+    # anchors 6.063e8 / 7.746e8 lay 4…6e-4 above) and max 1.00949e9 / 1.29108e9 (old 1.0095e9 / 1.2911e9), so the
+    # reference reproduces the old anchors. 50/50 (r_f > r_b) is unchanged (6.8962e8, 1.15082e9).
+    anchors = [((20, 40), 3e-3, 0.02, 6.2789e8, 1.0462e9), ((50, 50), 2e-3, 0.02, 6.897e8, 1.1508e9),
+               ((19, 48), 3.2e-3, 0.0254, 7.9246e8, 1.3251e9)]
     for teeth, m, b, kmin, kmax in anchors:
         p = GearPair(teeth, m, math.radians(20), b)
         mesh = MeshStiffness(p, RigidFoundation())

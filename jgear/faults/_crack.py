@@ -55,7 +55,7 @@ from jaxtyping import Array, ArrayLike, Float
 from ..errors import CaseError
 from ..tooth._foundation import load_line_distance
 from ..tooth._section import section_change
-from ..tooth._tooth import root_segment_compliance
+from ..tooth._tooth import root_segment_compliance, root_segment_start
 from ._base import AbstractToothFault, concrete
 from ._geometry import ToothGeometry
 
@@ -110,13 +110,15 @@ def edge_crack_integrals(s, n: int = 24):
 
 
 def partial_root_segment(alpha1, alpha2, base_radius, root_radius, top):
-    """root_segment_compliance over the part of the root segment below the distance ``top`` from the gear centre."""
+    """root_segment_compliance over the part of the root segment below the distance ``top`` from the gear centre.
+
+    The segment starts where the healthy one does, x₀ = r_f (:func:`~jgear.tooth._tooth.root_segment_start`; not
+    r_f cos α₃: the strip below the root circle is Sainsot's foundation, docs/faults.md), so a zone of zero height is
+    empty and the whole segment is the healthy one."""
     inside = root_radius < base_radius
     ratio = jnp.where(inside, root_radius / base_radius, 1.0)
-    sin3 = jnp.sin(alpha2) / ratio
-    alpha3 = jnp.arcsin(jnp.clip(sin3, -1.0, 1.0))
     c1 = jnp.cos(alpha1)
-    xa = ratio * jnp.cos(alpha3)
+    xa = root_segment_start(alpha2, ratio)
     xb = jnp.clip(top / base_radius, xa, jnp.cos(alpha2))
     length = xb - xa
     bend = ((1.0 - c1 * xa) ** 3 - (1.0 - c1 * xb) ** 3) / (2.0 * c1 * jnp.sin(alpha2) ** 3)

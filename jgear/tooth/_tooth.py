@@ -15,8 +15,10 @@ I = 2h³L/3, A = 2hL, G = E/(2(1+ν)) and shear factor 1.2 (g(α) = sin α + (α
 from α = −α₁ (the contact point) down the involute. Two cases:
 
 * r_f < r_b (z ≤ 41 at 20° for the standard rack): the involute is integrated down to the base circle (α = α₂) and the
-  part between base and root circle is a segment of constant half thickness h₁ = r_b sin α₂ from x = r_f cos α₃ to
-  x = r_b cos α₂ (r_f sin α₃ = r_b sin α₂), whose energies are closed-form (see :func:`root_segment_compliance`).
+  part between base and root circle is a segment of constant half thickness h₁ = r_b sin α₂ from x = r_f (the root
+  circle on the centre line) to x = r_b cos α₂, whose energies are closed-form (see :func:`root_segment_compliance`).
+  Chen & Shao / Liang et al. start it at x = r_f cos α₃ (r_f sin α₃ = r_b sin α₂), where its corners meet the root
+  circle; the strip below r_f is Sainsot's fillet foundation, so that start counts it twice (docs/faults.md).
   The shear and axial terms carry 1/r_b: public code that omits it is dimensionally wrong.
 * r_f ≥ r_b: no segment; the involute is integrated down to where it meets the root circle,
   α₅ = α₂ − √((r_f/r_b)² − 1).
@@ -47,22 +49,32 @@ def involute_lower_limit(base_radius, root_radius, alpha2):
     return jnp.where(q > 0.0, alpha2 - jnp.sqrt(safe), alpha2)
 
 
+def root_segment_start(alpha2, ratio):
+    """x₀/r_b, where the root segment starts: the root circle on the tooth centre line, x₀ = r_f (``ratio`` = r_f/r_b).
+
+    Not r_f cos α₃ (r_f sin α₃ = r_b sin α₂, where the segment's corners meet the root circle; Chen & Shao 2011,
+    Liang et al. 2014 and the code jgear started from): Sainsot's fillet foundation (u_f measured from the root
+    circle, and the ring r_int…r_f it is fitted on) already holds the material below the root circle, so the strip
+    r_f cos α₃ < x < r_f (0.08 mm at z = 23, m = 2) would be counted twice, as beam and as body (docs/faults.md,
+    "Where the healthy gap comes from"). Capped at the involute's base point r_b cos α₂: where the root circle lies
+    above it (r_f/r_b > cos α₂, z ≈ 41 at 20°) the segment is empty, continuous with r_f ≥ r_b.
+    """
+    return jnp.minimum(ratio, jnp.cos(alpha2))
+
+
 def root_segment_compliance(alpha1, alpha2, base_radius, root_radius):
     """Energies of the constant-thickness segment between root and base circle (zero when r_f ≥ r_b), times E·L.
 
-    Bending: [(1 − (r_f/r_b) cos α₁ cos α₃)³ − (1 − cos α₁ cos α₂)³] / (2 cos α₁ sin³α₂);
+    Bending: [(1 − (x₀/r_b) cos α₁)³ − (1 − cos α₁ cos α₂)³] / (2 cos α₁ sin³α₂);
     shear:   1.2 cos²α₁ d / (r_b sin α₂)  (times 1 + ν);  axial: sin²α₁ d / (2 r_b sin α₂),
-    with d = r_b cos α₂ − r_f cos α₃ the segment length.
+    with d = r_b cos α₂ − x₀ the segment length and x₀ = r_f its start (:func:`root_segment_start`).
     """
     inside = root_radius < base_radius
     ratio = jnp.where(inside, root_radius / base_radius, 1.0)
-    sin3 = jnp.sin(alpha2) / ratio
-    alpha3 = jnp.arcsin(jnp.clip(sin3, -1.0, 1.0))
+    xa = root_segment_start(alpha2, ratio)  # x₀ / r_b
     c1 = jnp.cos(alpha1)
-    length = jnp.cos(alpha2) - ratio * jnp.cos(alpha3)  # d / r_b
-    bend = ((1.0 - ratio * c1 * jnp.cos(alpha3)) ** 3 - (1.0 - c1 * jnp.cos(alpha2)) ** 3) / (
-        2.0 * c1 * jnp.sin(alpha2) ** 3
-    )
+    length = jnp.cos(alpha2) - xa  # d / r_b
+    bend = ((1.0 - c1 * xa) ** 3 - (1.0 - c1 * jnp.cos(alpha2)) ** 3) / (2.0 * c1 * jnp.sin(alpha2) ** 3)
     shear = 1.2 * c1**2 * length / jnp.sin(alpha2)
     axial = jnp.sin(alpha1) ** 2 * length / (2.0 * jnp.sin(alpha2))
     zero = jnp.zeros_like(bend)
