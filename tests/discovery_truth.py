@@ -49,6 +49,11 @@ only 1 %). So with the dead zone alone (``BACKLASH_MODEL = "dead_zone"``) a back
 of the same nuisances; the default ``"centre_distance"`` makes the clearance come from a larger centre distance (the
 usual source of excess backlash), which also shortens every contact (visible without separation).
 
+The wider set (``draw_truth(cause, seed, wide=True)`` or ``band="low" | "mid" | "high"``) also draws the operating
+point (900–3300 rpm in three bands, 2–60 N m), support stiffness and damping factors off the case's values (the
+case file keeps the nominal ones) and a gain within ±30 %, from a stream of its own (the plain draws of every seed
+are unchanged).
+
 API: :data:`CAUSES`, :data:`OPERATING`, :func:`draw_truth`, :func:`generate`, :func:`write_hidden_case`; helpers
 :func:`with_cause` (the same nuisances, another cause) and :func:`nominal_truth` (nominal nuisances, no noise).
 """
@@ -101,6 +106,17 @@ RANGES = {
     "snr_db": (20.0, 35.0),
 }
 NOMINAL_NUISANCE = {"damping_ratio": 0.05, "stiffness_scale": 1.0, "gain": 1.0, "snr_db": math.inf}
+# The wider set (``draw_truth(..., wide=True)``): the operating point and the supports drawn too, from a stream of
+# their own (``default_rng([seed, 2])``: the draws above are unchanged for every seed). Speeds in three bands; the
+# support stiffness and damping off the case's values by a factor each (the case file keeps the nominal ones); the
+# sensor gain within ±30 % of the unit the file states.
+SPEED_BANDS = {"low": (900.0, 1500.0), "mid": (1500.0, 2400.0), "high": (2400.0, 3300.0)}
+WIDE_RANGES = {
+    "pinion_torque": (2.0, 60.0),
+    "support_stiffness_factor": (0.85, 1.15),
+    "support_damping_factor": (0.7, 1.4),
+    "gain": (0.7, 1.3),
+}
 PIT = {"length": 2e-3, "depth": 3e-4}  # RectangularPit along the profile and deep, m (width = size)
 CRACK_ANGLE = math.radians(45.0)
 MEMBERS = ("pinion", "gear")
@@ -184,12 +200,16 @@ def _fault(truth):
     return None
 
 
-def draw_truth(cause: str, seed: int) -> dict:
+def draw_truth(cause: str, seed: int, wide: bool = False, band: str | None = None) -> dict:
     """A random truth: ``cause`` with its parameters and the nuisances, all drawn from
     ``numpy.random.default_rng(seed)`` (nuisances first, so the same seed gives the same nuisances for every cause).
-    SI units."""
+    SI units. ``wide``: the operating point (speed in ``band`` of :data:`SPEED_BANDS`, or in 900–3300 rpm; torque
+    2–60 N m), the support factors and a gain within ±30 % as well, from ``default_rng([seed, 2])``; otherwise the
+    operating point is :data:`OPERATING` and the supports are the case's."""
     if cause not in CAUSES:
         raise ValueError(f"cause: must be one of {CAUSES}, got {cause!r}")
+    if band is not None and band not in SPEED_BANDS:
+        raise ValueError(f"band: one of {tuple(SPEED_BANDS)}, got {band!r}")
     rng = np.random.default_rng(int(seed))
     uni = lambda lo_hi: float(rng.uniform(*lo_hi))
     nuisance = {k: uni(RANGES[k]) for k in ("damping_ratio", "stiffness_scale", "gain", "snr_db")}
@@ -210,12 +230,26 @@ def draw_truth(cause: str, seed: int) -> dict:
     elif cause == "profile_error":
         params = {"amplitude": uni(RANGES["profile_amplitude"]), "shape": "tip"}
     elif cause == "support_stiffness":
-        band = RANGES["support_scale"][int(rng.integers(2))]
-        params = {"scale": uni(band), "damping_scale": uni(RANGES["support_damping_scale"])}
+        side = RANGES["support_scale"][int(rng.integers(2))]
+        params = {"scale": uni(side), "damping_scale": uni(RANGES["support_damping_scale"])}
     elif cause == "backlash":
         params = {"clearance": uni(RANGES["clearance"])}
-    return {"cause": cause, "member": member, "tooth": tooth, "parameters": params, "nuisance": nuisance,
-            "seed": int(seed)}
+    truth = {"cause": cause, "member": member, "tooth": tooth, "parameters": params, "nuisance": nuisance,
+             "seed": int(seed)}
+    if wide or band is not None:
+        extra = np.random.default_rng([int(seed), 2])
+        lo, hi = SPEED_BANDS[band] if band is not None else (SPEED_BANDS["low"][0], SPEED_BANDS["high"][1])
+        truth["operating"] = {"pinion_speed_rpm": float(extra.uniform(lo, hi)),
+                              "pinion_torque": float(extra.uniform(*WIDE_RANGES["pinion_torque"]))}
+        nuisance["support_stiffness_factor"] = float(extra.uniform(*WIDE_RANGES["support_stiffness_factor"]))
+        nuisance["support_damping_factor"] = float(extra.uniform(*WIDE_RANGES["support_damping_factor"]))
+        nuisance["gain"] = float(extra.uniform(*WIDE_RANGES["gain"]))
+    return truth
+
+
+def operating(truth: dict) -> dict:
+    """The truth's operating point (:data:`OPERATING` unless drawn)."""
+    return dict(truth.get("operating", OPERATING))
 
 
 def with_cause(truth: dict, cause: str = "none", member=None, tooth=None, parameters=None) -> dict:
@@ -450,7 +484,8 @@ def _parameters(truth, sample_rate, oversample, backlash_model=None):
     if cause not in CAUSES:
         raise ValueError(f"truth.cause: must be one of {CAUSES}, got {cause!r}")
     cp, cg = _tooth_tables(truth)
-    K, C = d.K.copy(), d.C.copy()
+    K = d.K * nu.get("support_stiffness_factor", 1.0)
+    C = d.C * nu.get("support_damping_factor", 1.0)
     if cause == "support_stiffness":
         K, C = K * p["scale"], C * p["damping_scale"]
     ecc, phase = np.zeros(2), np.zeros(2)
@@ -468,9 +503,10 @@ def _parameters(truth, sample_rate, oversample, backlash_model=None):
         raise ValueError(f"backlash_model: 'dead_zone' or 'centre_distance', got {backlash_model!r}")
     centre_offset = clearance / d.sin_alpha if backlash_model == "centre_distance" else 0.0
     kbar = _mean_stiffness(cp, cg, d.hertz, nu["stiffness_scale"])
-    omega = OPERATING["pinion_speed_rpm"] * 2.0 * np.pi / 60.0
+    op = operating(truth)
+    omega = op["pinion_speed_rpm"] * 2.0 * np.pi / 60.0
     P = {
-        "omega": omega, "load": OPERATING["pinion_torque"] / d.rb[0], "pitch": d.pitch, "w0": d.w0, "w1": d.w1,
+        "omega": omega, "load": op["pinion_torque"] / d.rb[0], "pitch": d.pitch, "w0": d.w0, "w1": d.w1,
         "rb": d.rb, "sin_alpha": d.sin_alpha, "mass": d.mass, "inertia": d.inertia, "K": K, "C": C,
         "cp": cp, "cg": cg, "hertz": d.hertz, "dnode": (d.w1 - d.w0) / (d.nodes.size - 1), "gap": gap,
         "ecc": ecc, "ecc_phase": phase, "centre_offset": centre_offset, "backlash": clearance,
@@ -542,10 +578,10 @@ def sensor_noise(truth: dict, clean: np.ndarray, channel: str = "pinion_y_accele
 
 
 def write_hidden_case(directory, cause: str, seed: int, duration=1.0, sample_rate=51200.0,
-                      channel="pinion_y_acceleration"):
-    """Write ``directory/case.toml`` (the example's [pair] and [support], [operating] = OPERATING, [record]) and
-    ``directory/record.csv`` (time,<channel>) of a drawn truth; returns (case path, truth). No hint of the truth is
-    written."""
+                      channel="pinion_y_acceleration", wide: bool = False, band: str | None = None):
+    """Write ``directory/case.toml`` (the example's [pair] and [support], [operating] = the truth's operating point,
+    [record]) and ``directory/record.csv`` (time,<channel>) of a drawn truth (``wide``, ``band``: see
+    :func:`draw_truth`); returns (case path, truth). No hint of the truth is written (the supports stay nominal)."""
     import tomli_w
 
     from jgear.io import write_csv
@@ -553,9 +589,9 @@ def write_hidden_case(directory, cause: str, seed: int, duration=1.0, sample_rat
     d = _design()
     directory = pathlib.Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    truth = draw_truth(cause, seed)
+    truth = draw_truth(cause, seed, wide, band)
     time, rec = generate(truth, duration, sample_rate, (channel,))
-    doc = {"pair": dict(d.case.pair_table), "support": dict(d.case.support), "operating": dict(OPERATING),
+    doc = {"pair": dict(d.case.pair_table), "support": dict(d.case.support), "operating": operating(truth),
            "record": {"file": "record.csv", "sample_rate": float(sample_rate), "channel": channel}}
     path = directory / "case.toml"
     path.write_text(tomli_w.dumps(doc))

@@ -5,7 +5,9 @@
 - the derivative-based fit (optimistix Levenberg–Marquardt with forward-mode Jacobians through the solver) sits at
   the minimum a grid search over the same loss finds, and optax L-BFGS on the same loss agrees; the optimisers see
   the problem's own residual, Jacobian and gradient;
-- a user-written candidate (one class) runs through the search.
+- a user-written candidate (one class) runs through the search, and a mesh-periodic one predicts only mesh harmonics;
+- a fitted support scale within the case's tolerance is a calibration, not a cause;
+- the eccentricity candidate at the true parameters equals the independent truth's record (slow).
 The hidden-effect cases from the independent truth are in tests/test_discovery_hidden.py.
 """
 
@@ -183,8 +185,89 @@ def test_user_candidate(crack_problem):
     p1, _ = prob.predict(user, np.array([0.5, 0.0]), np.zeros(2))
     mesh = np.asarray(prob.data.orders[0]) % 23 == 0
     change = np.abs(p1[0] - p0[0])
-    # only mesh harmonics, up to the start-up residue of the 0.02 s transient (e^-5 of the slowest mode)
-    assert change[mesh].max() > 0 and change[~mesh].max() < 0.02 * change[mesh].max()
+    # only mesh harmonics: the simulated revolution has z·2^k samples, so its step grid repeats with every tooth
+    # and the fixed step's error is mesh-periodic too (with 2^k samples the non-mesh orders carried 0.5–2 % of the
+    # change); what is left is the start-up residue of the 0.02 s transient
+    assert change[mesh].max() > 0 and change[~mesh].max() < 2e-3 * change[mesh].max()
     u, nu, loss, _ = prob.fit(user, np.array([0.1, 0.1]), np.zeros(2), 0, steps=6)
     assert np.all(np.isfinite(u)) and loss < float(prob.residual(user, np.zeros(4), 0)
                                                    @ prob.residual(user, np.zeros(4), 0)) / prob.data.size
+
+
+def test_support_scale_within_the_cases_tolerance_is_not_a_cause():
+    """A fitted support stiffness scale inside ×/÷ (1 + support_tolerance) is a calibration of the supports (the
+    reason names the setting); outside, it may be a cause. The other candidates never call themselves calibrations."""
+    import math
+
+    from jgear.discovery._candidates import ProfileErrorCandidate, SupportStiffness
+
+    s = Settings()
+    cand = SupportStiffness()
+    inside = [2 * math.log(x) for x in (1 / 1.24, 0.9, 1.0, 1.15, 1.24)]
+    outside = [2 * math.log(x) for x in (0.5, 1 / 1.26, 1.26, 2.0)]
+    for u0 in inside:
+        assert "support_tolerance" in cand.calibration_like(np.array([u0, 0.0]), s)
+    for u0 in outside:
+        assert cand.calibration_like(np.array([u0, 0.0]), s) is None
+    assert SupportStiffness().calibration_like(np.array([0.1, 0.0]), Settings(support_tolerance=0.0)) is None
+    assert ProfileErrorCandidate("pinion").calibration_like(np.zeros(2), s) is None
+
+
+def _truth_features(truth, tmp_path):
+    """The independent truth's noiseless record of ``truth`` (tests/discovery_truth.py) as a written case, and its
+    measured features."""
+    import sys
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+    import discovery_truth as tm
+    import tomli_w
+
+    from jgear.case import build_mesh, build_model
+    from jgear.discovery._record import read_record
+    from jgear.io import write_csv
+
+    t, rec = tm.generate(truth, 1.0, FS, ("pinion_y_acceleration",), noise=False)
+    d = tm._design()
+    doc = {"pair": dict(d.case.pair_table), "support": dict(d.case.support), "operating": tm.operating(truth),
+           "record": {"file": "record.csv", "sample_rate": FS, "channel": "pinion_y_acceleration"}}
+    (tmp_path / "case.toml").write_text(tomli_w.dumps(doc))
+    write_csv(tmp_path / "record.csv", {"time": t, "pinion_y_acceleration": rec["pinion_y_acceleration"]})
+    case = load_case(tmp_path / "case.toml")
+    model = build_model(case, *build_mesh(case))
+    known = jax.eval_shape(model.channels, jnp.zeros(1), jnp.zeros((1, model.initial_state().size)))
+    record = read_record(case, known)
+    rpm = tm.operating(truth)["pinion_speed_rpm"]
+    return case, measure(record.values, FS, float(record.time[0]), rpm / 60.0, (23, 84), Settings())
+
+
+@pytest.mark.slow  # the truth's RK4 over 1 s at 8 fs and the candidate's compile: about a minute
+def test_eccentricity_acts_as_in_the_independent_truth(tmp_path):
+    """A 19 µm eccentric pinion at 1308 rpm, 48.6 N m (nominal nuisances, no noise): jgear's candidate at the true
+    amplitude and phase (transmission error, centre distance and the engagement-time modulation together) gives the
+    independent truth's TSA (its own stiffness tables, RK4 with the engagement instants found from its contact
+    margin, its anti-alias chain) at the mesh harmonics 5–20 and their pinion-order sidebands within 1 %, and the
+    sidebands are 5–60 % of their carriers (the cause is visible, not a rounding-level effect)."""
+    import sys
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+    import discovery_truth as tm
+
+    from jgear.discovery._candidates import GearEccentricity
+
+    amplitude, phase = 1.93e-5, 4.53
+    truth = tm.nominal_truth("gear_eccentricity", "pinion", None, {"amplitude": amplitude, "phase": phase})
+    truth["operating"] = {"pinion_speed_rpm": 1307.86, "pinion_torque": 48.6}
+    case, feat = _truth_features(truth, tmp_path)
+    sim = build_simulator(case, feat, FS, "pinion_y_acceleration", Settings())
+    cand = GearEccentricity("pinion")
+    prob = Problem(sim, Data.of(feat), [cand])
+    u = np.array([math.cos(phase), math.sin(phase)]) * amplitude / 50e-6
+    pred, result = prob.predict(cand, u, np.zeros(2))
+    assert result == 0
+    orders, measured = np.asarray(feat.orders["pinion"]), np.asarray(feat.a["pinion"])
+    for h in (5, 10, 15, 20):
+        for q in (23 * h - 1, 23 * h, 23 * h + 1):
+            k = int(np.flatnonzero(orders == q)[0])
+            assert abs(pred[0][k] - measured[k]) < 0.01 * abs(measured[k]), (q, pred[0][k], measured[k])
+        side = abs(measured[orders == 23 * h + 1][0]) / abs(measured[orders == 23 * h][0])
+        assert 0.05 < side < 0.6, (h, side)

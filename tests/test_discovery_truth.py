@@ -174,3 +174,24 @@ def test_draws_lie_in_their_ranges():
                 assert 5e-6 <= p["clearance"] <= 40e-6
     assert {dt.draw_truth("tooth_crack", s)["member"] for s in range(40)} == {"pinion", "gear"}
     assert {dt.draw_truth("support_stiffness", s)["parameters"]["scale"] > 1 for s in range(40)} == {False, True}
+
+
+def test_wide_draws_add_the_operating_point_and_leave_the_rest():
+    """The wider set: the same cause, parameters and mesh nuisances as the plain draw of the seed, plus a speed in
+    the band, a torque in 2–60 N m, support factors and a gain within ±30 %; the written case carries the speed and
+    torque and the nominal supports."""
+    for seed in range(20):
+        for cause in dt.CAUSES:
+            plain, wide = dt.draw_truth(cause, seed), dt.draw_truth(cause, seed, band="low")
+            assert {k: wide[k] for k in plain if k != "nuisance"} == {k: plain[k] for k in plain if k != "nuisance"}
+            for key in ("damping_ratio", "stiffness_scale", "snr_db"):
+                assert wide["nuisance"][key] == plain["nuisance"][key]
+            assert 900 <= wide["operating"]["pinion_speed_rpm"] <= 1500
+            assert 2 <= wide["operating"]["pinion_torque"] <= 60
+            assert 0.7 <= wide["nuisance"]["gain"] <= 1.3
+            assert 0.85 <= wide["nuisance"]["support_stiffness_factor"] <= 1.15
+            assert 0.7 <= wide["nuisance"]["support_damping_factor"] <= 1.4
+    speeds = [dt.draw_truth("none", s, wide=True)["operating"]["pinion_speed_rpm"] for s in range(60)]
+    assert 900 <= min(speeds) < 1300 and 2900 < max(speeds) <= 3300
+    with pytest.raises(ValueError, match="band"):
+        dt.draw_truth("none", 0, band="fast")

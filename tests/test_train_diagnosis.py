@@ -56,7 +56,8 @@ def record(name: str, faults=(), seed: int = 2, duration: float = DURATION):
 
 
 def diagnosis(name: str, faults=(), seed: int = 2):
-    return _cached(("report", name), lambda: diagnose_train(GEARS, tt.RATIOS, record(name, faults, seed), baseline()).report)
+    return _cached(("report", name),
+                   lambda: diagnose_train(GEARS, tt.RATIOS, record(name, faults, seed), baseline()).report)
 
 
 def _summary(report) -> str:

@@ -45,7 +45,15 @@ class AbstractCandidate(eqx.Module):
     nonnegative: ClassVar[tuple[bool, ...] | None] = None  # per direction: the effect has one sign (a size)
     per_tooth: ClassVar[bool] = False
     smooth: ClassVar[bool] = True  # the model is differentiable in u (else the fit uses finite differences)
+    # the cause changes the mesh harmonics the nuisances were calibrated on (every tooth alike): the calibration may
+    # have absorbed part of it, so its fits also start from the case's nominal nuisances
+    on_mesh_harmonics: ClassVar[bool] = False
     member: str | None = eqx.field(static=True, default=None)
+
+    def calibration_like(self, u, settings) -> str | None:
+        """Why a fit at u is within what the case's nominal values leave open (then it is a calibration, not a
+        cause; default never)."""
+        return None
 
     def extend(self, sim, model, u):
         """The model with this cause at parameters u (default: unchanged; a cause of the tooth flanks gives
@@ -214,6 +222,7 @@ class ProfileErrorCandidate(AbstractCandidate):
 
     cause: ClassVar[str] = "profile_error"
     names: ClassVar[tuple[str, ...]] = ("tip", "convex")
+    on_mesh_harmonics: ClassVar[bool] = True
 
     @property
     def period(self) -> str:
@@ -251,6 +260,15 @@ class SupportStiffness(AbstractCandidate):
 
     cause: ClassVar[str] = "support_stiffness"
     names: ClassVar[tuple[str, ...]] = ("scale", "damping_scale")
+    on_mesh_harmonics: ClassVar[bool] = True
+
+    def calibration_like(self, u, settings):
+        scale = math.exp(0.5 * float(u[0]))
+        tol = settings.support_tolerance
+        if 1.0 / (1.0 + tol) <= scale <= 1.0 + tol:
+            return (f"support stiffness scale {scale:.3f} within the case's tolerance ×/÷ {1 + tol:g} "
+                    "(settings.support_tolerance)")
+        return None
 
     def extend(self, sim, model, u):
         return eqx.tree_at(lambda m: (m.support_stiffness, m.support_damping), model,
@@ -277,6 +295,7 @@ class Backlash(AbstractCandidate):
     cause: ClassVar[str] = "backlash"
     names: ClassVar[tuple[str, ...]] = ("clearance",)
     smooth: ClassVar[bool] = False
+    on_mesh_harmonics: ClassVar[bool] = True
 
     def extend(self, sim, model, u):
         b = 10 * _UM * jnp.abs(u[0])

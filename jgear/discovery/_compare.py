@@ -40,7 +40,9 @@ class Settings:
     unmodelled cause) does not calibrate to a degenerate model (ξ → 0 with the sensor gain → 0). ``gain_range``:
     the plausible sensor gains (record units per model unit). A calibration whose gain ends outside ``gain_range``
     or whose damping ends within ``edge`` (relative) of a bound of its box has failed: the diagnosis says why and
-    names no cause."""
+    names no cause. ``support_tolerance``: how far (a factor 1 + tol either way) the supports' stiffness may be off
+    the case's values without being a fault (bearing and housing stiffnesses are known to ±15–25 % at best): a fitted
+    support scale inside it is reported as not significant, with the reason."""
 
     passband: float = 0.35
     low_hz: float = 10.0
@@ -52,6 +54,7 @@ class Settings:
     stiffness_scale_range: tuple = (0.8, 1.25)
     gain_range: tuple = (0.2, 5.0)
     edge: float = 0.01
+    support_tolerance: float = 0.25
 
 
 @dataclasses.dataclass(frozen=True)

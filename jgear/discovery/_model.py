@@ -133,8 +133,13 @@ def build_simulator(case, features: Features, sample_rate: float, channel: str, 
     need = max(4.0 * f_max, 2.5 * settings.passband * sample_rate)
     shaft_hz = (features.shaft_hz["pinion"], features.shaft_hz["gear"])
     ns, rates = [], []
-    for f in shaft_hz:
-        n = int(2 ** math.ceil(math.log2(need / f)))
+    for f, zm in zip(shaft_hz, (z1, z2)):
+        # z·2^k samples per revolution: the sample grid (and the steps aligned to it) repeats with every tooth, so
+        # the fixed step's error at the state-dependent instants (a profile gap closing) is the same at every tooth
+        # and a mesh-periodic model stays mesh-periodic; with 2^k samples it differed from tooth to tooth and put
+        # spurious shaft-order sidebands of 0.5 % of the mesh harmonics into a tip error's prediction, which pulled
+        # its fitted amplitude 15–29 % low
+        n = int(zm * 2 ** max(0, math.ceil(math.log2(need / (f * zm)))))
         ns.append(n)
         rates.append(n * f)
     sim = Simulator(model, mesh, (None, None), tuple(ns), tuple(rates), shaft_hz, (z1, z2), settings.transient,

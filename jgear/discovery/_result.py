@@ -64,7 +64,9 @@ def parameter_uncertainty(prob, cand, u, nu, tooth, h: float = 1e-3):
 
 
 def assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, chosen, timing, cb_nested,
-              failure: str | None = None) -> Diagnosis:
+              failure: str | None = None, fallback: str | None = None) -> Diagnosis:
+    """The report. ``failure``: why the calibration is degenerate (nothing is named); ``fallback``: why the fitted
+    calibration was replaced by the case's nominal nuisances (the search went on from those)."""
     from ._discrepancies import conclusion, discrepancies
 
     sim, data = prob.sim, prob.data
@@ -90,9 +92,11 @@ def assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, chosen, timing
 
         tsa[s] = {"angle_deg": angle, "measured": wave(meas), "baseline": wave(g0 * base_pred[j]),
                   "extended": wave(g_ext * ext_pred[j])}
-    found = discrepancies(features, dict(zip(SHAFTS, base_pred)), g0, calibrated=failure is None)
-    clean = lambda row: {k: row.get(k) for k in ("cause", "member", "tooth", "gain", "gain_nested", "parameters",
-                                                 "uncertainty", "significant", "misfit", "rank_score")}
+    found = discrepancies(features, dict(zip(SHAFTS, base_pred)), g0, calibrated=failure is None and fallback is None)
+    keys = ("cause", "member", "tooth", "gain", "gain_nested", "parameters", "uncertainty", "significant", "misfit",
+            "rank_score")
+    clean = lambda row: {k: row.get(k) for k in keys} | ({"not_a_cause": row["not_a_cause"]}
+                                                          if "not_a_cause" in row else {})
     report = {
         "cause": chosen["cause"] if chosen else "none",
         "member": chosen["member"] if chosen else None,
@@ -104,7 +108,8 @@ def assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, chosen, timing
         "candidates": [clean(r) for r in rows],
         "discrepancies": found,
         "nuisance": {**sim.nuisance_values(nu), "gain": g0},
-        "calibration": {"ok": failure is None, "reason": failure},
+        "calibration": {"ok": failure is None, "reason": failure,
+                        "nominal_nuisances": fallback is not None and failure is None, "fitted_failure": fallback},
         "timing": timing,
         "record": {"file": record.source, "channel": record.channel, "sample_rate": record.sample_rate,
                    "duration": float(record.values.size / record.sample_rate)},

@@ -91,6 +91,17 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     t_cal = time.perf_counter()
     say(f"calibrated: {sim.nuisance_values(nu)}, gain {g0:.4g}; chi2 A {ca0:.1f} B {cb0:.1f}")
     failure = calibration_failure(sim.nuisance_values(nu), float(g0), settings)
+    fallback = None
+    if failure is not None:
+        # a degenerate calibration is never used: the search goes on from the case's nominal nuisances (each fit
+        # refits them with its cause; a strong cause the healthy model cannot explain, a 26 µm backlash at 15 N m,
+        # drove the damping to its bound), and only if those too give no plausible level does it stop
+        # (a 28.8 µm backlash at 28.7 N m left the record's mesh harmonics at 0.12 of the healthy model's): every
+        # candidate is then named only if its own fit is not degenerate (its gain and damping are checked below)
+        say(f"calibration failed: {failure}; going on from the case's nominal nuisances")
+        nu = np.zeros(len(NUISANCES))
+        ca0, g0, cb0, res0 = prob.scores(none, np.zeros(0), nu)
+        fallback, failure = failure, (None if res0 == 0 else f"{failure}; the solver failed at the nominal nuisances")
     if failure is not None:  # a degenerate baseline: no cause is named against it, no level is given against it
         say(f"calibration failed: {failure}")
         t_now = time.perf_counter()
@@ -137,7 +148,16 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
                 best = (score, k, coef)
         score, k, coef = best
         u_lin = cand.zero() + coef @ (dirs - cand.zero()[None, :])
-        ranked.append({"candidate": cand, "tooth": k if cand.per_tooth else None, "score": score, "u_lin": u_lin})
+        row = {"candidate": cand, "tooth": k if cand.per_tooth else None, "score": score, "u_lin": u_lin}
+        probes = cand.probes()
+        if probes is not None:
+            # a candidate whose response is far from linear in its parameters (an eccentricity's phase modulation
+            # of the engagement: its sidebands' index grows with the harmonic) is also ranked by the best point of
+            # its coarse grid, evaluated through the solver: at 1308 rpm a 19 µm pinion eccentricity ranked 4th
+            # by its linearised signature (not fitted) and its best probe reduced χ² more than any other cause
+            row["probe_chi"] = np.array([prob.scores(cand, q, nu, k if cand.per_tooth else 0)[0] for q in probes])
+            row["score"] = max(score, ca0 - float(np.min(row["probe_chi"])))
+        ranked.append(row)
     ranked.sort(key=lambda r: -r["score"])
     t_rank = time.perf_counter()
     say("ranked: " + ", ".join(f"{r['candidate'].label}[{r['tooth']}] {r['score']:.1f}" for r in ranked))
@@ -163,13 +183,21 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         t_c = time.perf_counter()
         best = None
         say(f"fitting {cand.label}[{r['tooth']}] through the solver")
-        starts = list(cand.starts(r["u_lin"]))
+        starts = [(u0, nu) for u0 in cand.starts(r["u_lin"])]
         probes = cand.probes()
         if probes is not None:  # a non-convex loss: the best points of a coarse grid start fits too
-            chi = [prob.scores(cand, q, nu, tooth)[0] for q in probes]
-            starts += [probes[i] for i in np.argsort(chi)[: cand.probe_starts]]
-        for u0 in starts:
-            u, nu_c, loss, iters = prob.fit(cand, u0, nu, tooth, steps, method)
+            starts += [(probes[i], nu) for i in np.argsort(r["probe_chi"])[: cand.probe_starts]]
+        if cand.on_mesh_harmonics and np.any(nu != 0):
+            # the calibration fitted the mesh harmonics this cause changes and may have absorbed part of it (a 9.5 µm
+            # gear tip error: calibrated stiffness scale 0.80 against a true 0.98, and LM from there stopped at
+            # 7.1 µm); the same starts from the case's nominal nuisances reach the lower minimum
+            zero = np.zeros_like(nu)
+            starts += [(u0, zero) for u0 in cand.starts(r["u_lin"])]
+            if probes is not None:
+                chi0 = [prob.scores(cand, q, zero, tooth)[0] for q in probes]
+                starts += [(probes[i], zero) for i in np.argsort(chi0)[: cand.probe_starts]]
+        for u0, nu0 in starts:
+            u, nu_c, loss, iters = prob.fit(cand, u0, nu0, tooth, steps, method)
             if best is None or loss < best[2]:
                 best = (u, nu_c, loss, iters)
         u, nu_c = best[0], best[1]
@@ -177,17 +205,24 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         p = len(cand.names)
         reduction = cb_nested - cb
         significant = bool(res == 0 and reduction > threshold(p, cb0))
+        nominal = cand.calibration_like(u, settings)
+        degenerate = calibration_failure(sim.nuisance_values(nu_c), float(g), settings)
+        if nominal is None and degenerate is not None:
+            nominal = f"its fit is degenerate: {degenerate}"
+        significant = significant and nominal is None
         phys = cand.physical(u)
         row = {"cause": cand.cause, "member": phys.pop("member", cand.member), "tooth": r["tooth"],
                "gain": (cb0 - cb) / cb0, "gain_nested": reduction / cb0, "parameters": phys, "misfit": cb,
                "misfit_fit": ca, "rank_score": r["score"], "significant": significant,
                "nuisance": sim.nuisance_values(nu_c), "sensor_gain": g,
                "u": u, "nu": nu_c, "candidate": cand, "solver_result": res}
+        if nominal is not None:
+            row["not_a_cause"] = nominal
         row["uncertainty"] = parameter_uncertainty(prob, cand, u, nu_c, tooth)
         rows.append(row)
         say(f"fitted {cand.label}[{r['tooth']}] ({best[3]} iterations, {time.perf_counter() - t_c:.1f} s): "
             f"{row['parameters']} held-out gain {row['gain']:.4f} (reduction {reduction:.1f}, needs "
-            f"{threshold(p, cb0):.1f})")
+            f"{threshold(p, cb0):.1f})" + (f"; not a cause: {nominal}" if nominal else ""))
     for r in ranked[len(to_fit):]:
         cand = r["candidate"]
         phys = cand.physical(r["u_lin"])
@@ -197,6 +232,11 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     t_fit = time.perf_counter()
     named = [row for row in rows if row["significant"]]
     chosen = max(named, key=lambda row: row["gain"] - 4.0 * len(row["candidate"].names) / cb0) if named else None
+    if fallback is not None and chosen is None:  # nothing explains what the healthy model could not: it failed
+        return assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, None,
+                                  {"calibration": t_cal - t_start, "ranking": t_rank - t_cal,
+                                   "fitting": t_fit - t_rank, "total": time.perf_counter() - t_start}, cb_nested,
+                                  fallback)
     return assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, chosen,
                      {"calibration": t_cal - t_start, "ranking": t_rank - t_cal, "fitting": t_fit - t_rank,
-                      "total": time.perf_counter() - t_start}, cb_nested)
+                      "total": time.perf_counter() - t_start}, cb_nested, fallback=fallback)

@@ -41,6 +41,8 @@ from ._periodic import state_scale as state_scale
 from ._simulate import Response as Response
 from ._simulate import failed_cases as failed_cases
 from ._simulate import simulate as simulate
+from ._steady_state import SteadyState as SteadyState
+from ._steady_state import periodic_steady_state as periodic_steady_state
 from ._stepping import AbstractStepping as AbstractStepping
 from ._stepping import AdaptiveStepping as AdaptiveStepping
 from ._stepping import GridStepping as GridStepping
