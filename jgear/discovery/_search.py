@@ -183,19 +183,17 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
         t_c = time.perf_counter()
         best = None
         say(f"fitting {cand.label}[{r['tooth']}] through the solver")
-        starts = [(u0, nu) for u0 in cand.starts(r["u_lin"])]
+        # from the calibrated nuisances; a cause that changes the mesh harmonics the calibration fitted may have
+        # been partly absorbed by it (a 9.5 µm gear tip error: calibrated stiffness scale 0.80 against a true 0.98,
+        # and LM from there stopped at 7.1 µm), so it starts from the case's nominal nuisances too
+        nu_starts = [nu] + ([np.zeros_like(nu)] if cand.on_mesh_harmonics and np.any(nu != 0) else [])
         probes = cand.probes()
-        if probes is not None:  # a non-convex loss: the best points of a coarse grid start fits too
-            starts += [(probes[i], nu) for i in np.argsort(r["probe_chi"])[: cand.probe_starts]]
-        if cand.on_mesh_harmonics and np.any(nu != 0):
-            # the calibration fitted the mesh harmonics this cause changes and may have absorbed part of it (a 9.5 µm
-            # gear tip error: calibrated stiffness scale 0.80 against a true 0.98, and LM from there stopped at
-            # 7.1 µm); the same starts from the case's nominal nuisances reach the lower minimum
-            zero = np.zeros_like(nu)
-            starts += [(u0, zero) for u0 in cand.starts(r["u_lin"])]
-            if probes is not None:
-                chi0 = [prob.scores(cand, q, zero, tooth)[0] for q in probes]
-                starts += [(probes[i], zero) for i in np.argsort(chi0)[: cand.probe_starts]]
+        starts = []
+        for nu0 in nu_starts:
+            starts += [(u0, nu0) for u0 in cand.starts(r["u_lin"])]
+            if probes is not None:  # a non-convex loss: the best points of a coarse grid start fits too
+                chi = r["probe_chi"] if nu0 is nu else [prob.scores(cand, q, nu0, tooth)[0] for q in probes]
+                starts += [(probes[i], nu0) for i in np.argsort(chi)[: cand.probe_starts]]
         for u0, nu0 in starts:
             u, nu_c, loss, iters = prob.fit(cand, u0, nu0, tooth, steps, method)
             if best is None or loss < best[2]:
@@ -232,11 +230,9 @@ def diagnose(case, record, candidates: list[AbstractCandidate] | None = None, se
     t_fit = time.perf_counter()
     named = [row for row in rows if row["significant"]]
     chosen = max(named, key=lambda row: row["gain"] - 4.0 * len(row["candidate"].names) / cb0) if named else None
-    if fallback is not None and chosen is None:  # nothing explains what the healthy model could not: it failed
-        return assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, None,
-                                  {"calibration": t_cal - t_start, "ranking": t_rank - t_cal,
-                                   "fitting": t_fit - t_rank, "total": time.perf_counter() - t_start}, cb_nested,
-                                  fallback)
+    # nothing explaining what the healthy model could not is a failed calibration
+    failed = fallback if fallback is not None and chosen is None else None
     return assemble_diagnosis(prob, record, features, nu, g0, cb0, rows, chosen,
                      {"calibration": t_cal - t_start, "ranking": t_rank - t_cal, "fitting": t_fit - t_rank,
-                      "total": time.perf_counter() - t_start}, cb_nested, fallback=fallback)
+                      "total": time.perf_counter() - t_start}, cb_nested, failed,
+                     fallback=None if failed else fallback)

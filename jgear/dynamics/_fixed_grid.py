@@ -115,6 +115,16 @@ def stack_grids(grids: list[StepGrid]) -> StepGrid:
     return jax.tree_util.tree_map(lambda *x: jnp.stack(x), *(g.padded(width) for g in grids))
 
 
+def step_windows(grid: StepGrid) -> tuple[Array, Array, Array, Array]:
+    """(a, b, lo, hi), each (C, S): every step's ends and the window its mesh is evaluated in (:class:`StepWindow`:
+    an end at a jump moved inwards by 1e-7 of the step)."""
+    times, at_jump = jnp.asarray(grid.times), jnp.asarray(grid.at_jump)
+    eps = 1e-7 * jnp.diff(times, axis=-1)
+    lo = times[:, :-1] + jnp.where(at_jump[:, :-1], eps, 0.0)
+    hi = times[:, 1:] - jnp.where(at_jump[:, 1:], eps, 0.0)
+    return times[:, :-1], times[:, 1:], lo, hi
+
+
 def solve_on_grid(model, y0: Float[Array, " n"], grid: StepGrid,
                   solver: diffrax.AbstractSolver) -> tuple[Float[Array, "K n"], Array]:
     """States at the grid's ``n_out`` output times and diffrax's result code (``nonfinite`` if the step is too large
@@ -130,11 +140,8 @@ def solve_on_grid(model, y0: Float[Array, " n"], grid: StepGrid,
     if tableau is not None and samples_mesh_in_time(model):
         return solve_sampled(model, y0, grid, tableau)
     term = diffrax.ODETerm(model)
-    times, at_jump = jnp.asarray(grid.times), jnp.asarray(grid.at_jump)
-    eps = 1e-7 * jnp.diff(times, axis=-1)
-    lo = times[:, :-1] + jnp.where(at_jump[:, :-1], eps, 0.0)
-    hi = times[:, 1:] - jnp.where(at_jump[:, 1:], eps, 0.0)
-    a, b, jump = times[:, :-1], times[:, 1:], at_jump[:, :-1]
+    a, b, lo, hi = step_windows(grid)
+    jump = jnp.asarray(grid.at_jump)[:, :-1]
     state0 = solver.init(term, a[0, 0], b[0, 0], y0, StepWindow(lo[0, 0], hi[0, 0]))
 
     def substep(carry, step):
@@ -235,11 +242,8 @@ def solve_sampled(model, y0: Float[Array, " n"], grid: StepGrid,
     c, a_rows, b_w = tableau
     ns = c.size
     stiffness = model.mesh.stiffness
-    times, at_jump = jnp.asarray(grid.times), jnp.asarray(grid.at_jump)
-    eps = 1e-7 * jnp.diff(times, axis=-1)
-    lo = times[:, :-1] + jnp.where(at_jump[:, :-1], eps, 0.0)
-    hi = times[:, 1:] - jnp.where(at_jump[:, 1:], eps, 0.0)
-    t0, t1 = times[:, :-1], times[:, 1:]
+    times = jnp.asarray(grid.times)
+    t0, t1, lo, hi = step_windows(grid)
     n_chunks, width = t0.shape
     per = max(1, min(n_chunks, BLOCK_STEPS // max(width, 1)))  # chunks per block
     n_blocks = -(-n_chunks // per)

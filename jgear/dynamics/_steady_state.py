@@ -40,7 +40,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ._base import StepWindow
-from ._fixed_grid import StepGrid
+from ._fixed_grid import StepGrid, step_windows
 
 _BLOCK = 2048  # steps linearised together (memory: block × n × n × stages)
 _RCOND = 1e-11  # relative singular-value cut-off of the cyclic solve (the free rotation)
@@ -59,11 +59,7 @@ class SteadyState(eqx.Module):
 
 
 def _flat_steps(grid: StepGrid):
-    times, at_jump = jnp.asarray(grid.times), jnp.asarray(grid.at_jump)
-    eps = 1e-7 * jnp.diff(times, axis=-1)
-    lo = times[:, :-1] + jnp.where(at_jump[:, :-1], eps, 0.0)
-    hi = times[:, 1:] - jnp.where(at_jump[:, 1:], eps, 0.0)
-    return tuple(x.reshape(-1) for x in (times[:, :-1], times[:, 1:], lo, hi))
+    return tuple(x.reshape(-1) for x in step_windows(grid))
 
 
 def _step_map(model, solver, scale):
@@ -122,12 +118,15 @@ def periodic_steady_state(model, grid: StepGrid, solver: diffrax.AbstractSolver,
     a, b, lo, hi = _flat_steps(grid)
     n_steps = a.shape[0]
     frozen = jax.lax.stop_gradient((model, scale))
-    step = _step_map(*frozen[:1], solver, frozen[1])
+    step = _step_map(frozen[0], solver, frozen[1])
 
     def linearise(w):
         def one(w_m, a, b, lo, hi):
-            f = lambda v: step(v, a, b, lo, hi)
-            return jax.jacfwd(lambda v: (f(v), f(v)), has_aux=True)(w_m)
+            def value_twice(v):  # (Φ, S(w)) from one evaluation: jacfwd returns the aux alongside
+                y = step(v, a, b, lo, hi)
+                return y, y
+
+            return jax.jacfwd(value_twice, has_aux=True)(w_m)
 
         return _blocked(one, w[:-1], a, b, lo, hi)
 
