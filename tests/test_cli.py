@@ -125,6 +125,7 @@ depth = 2e-4
 """
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_stiffness_with_faults_matches_the_api(tmp_path):
     import jax
 

@@ -23,6 +23,9 @@ SAINSOT = [[-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045],
            [-6.2042e-5, 9.0889e-3, -4.0964e-4, 7.8297e-3, -0.1472, 0.6904]]
 
 
+SECTION = '"section"'
+
+
 def crack(depth, tooth=3, **extra):
     keys = "".join(f"{k} = {v}\n" for k, v in extra.items())
     return f'\n[[fault]]\nkind = "crack"\nmember = "pinion"\ntooth = {tooth}\ndepth = {depth}\n{keys}'
@@ -85,11 +88,19 @@ def test_csv_contract_and_healthy_components(tmp_path, member):
 
 
 def test_the_case_crack_on_its_tooth(tmp_path):
-    """The crack's tooth by default: the section terms follow the cracked quadrature, foundation and Hertz are
-    unchanged, the compliance grows toward the tip; another tooth and a zero-depth crack are healthy bit for bit."""
+    """The crack's tooth by default: the default ("root") model adds the cracked root's compliance to the bending
+    column only; with ``model = "section"`` the section terms follow the cracked quadrature; foundation and Hertz are
+    unchanged, the compliance grows; another tooth and a zero-depth crack are healthy bit for bit."""
     assert run(tmp_path, GOOD, "--member", "pinion", name="h.csv")[0] == 0
     _, healthy = read(tmp_path / "h.csv")
-    assert run(tmp_path, GOOD + crack(1e-3), "--member", "pinion")[0] == 0
+    assert run(tmp_path, GOOD + crack(1e-3), "--member", "pinion", name="r.csv")[0] == 0
+    _, root = read(tmp_path / "r.csv")
+    for key in ("shear", "axial", "foundation", "hertz", "contact_zone", "load_radius"):
+        assert np.array_equal(root[key], healthy[key]), key
+    assert np.all(root["bending"] > healthy["bending"])
+    assert np.allclose(root["tooth_compliance"] - healthy["tooth_compliance"], root["bending"] - healthy["bending"],
+                       rtol=1e-6, atol=0)  # the CSV's digits
+    assert run(tmp_path, GOOD + crack(1e-3, model='"section"'), "--member", "pinion")[0] == 0
     _, cracked = read(tmp_path / "c.csv")
     for key in ("foundation", "hertz", "load_radius"):
         assert np.array_equal(cracked[key], healthy[key])
@@ -114,21 +125,21 @@ def test_the_case_crack_on_its_tooth(tmp_path):
 
 
 def test_crack_mouth_radius(tmp_path):
-    """A mouth on the fillet is the beam's root crack (the default, the 30° tangent point, is on the fillet); on the
+    """(Tian's section model.) A mouth on the fillet is the beam's root crack (the default, the 30° tangent point, is on the fillet); on the
     involute it starts at that point's height (loads crossing the centre line below it see nothing); both keys, or a
     radius off the flank, are refused."""
     pair = load_case(example_case_path()).pair
     rf = float(pair.root_radius[0])
-    assert run(tmp_path, GOOD + crack(1e-3), "--member", "pinion", name="d.csv")[0] == 0
+    assert run(tmp_path, GOOD + crack(1e-3, model=SECTION), "--member", "pinion", name="d.csv")[0] == 0
     _, default = read(tmp_path / "d.csv")
-    assert run(tmp_path, GOOD + crack(1e-3, mouth_radius=rf + 3e-4), "--member", "pinion")[0] == 0
+    assert run(tmp_path, GOOD + crack(1e-3, mouth_radius=rf + 3e-4, model=SECTION), "--member", "pinion")[0] == 0
     _, fillet = read(tmp_path / "c.csv")
     assert np.array_equal(fillet["tooth_compliance"], default["tooth_compliance"])
     geom = ToothGeometry.of(pair, 0)
     r = 0.0225
     u = float(geom.height(geom.alpha_at_radius(r)))
-    assert run(tmp_path, GOOD + crack(5e-4, mouth_radius=r), "--member", "pinion", name="m.csv")[0] == 0
-    assert run(tmp_path, GOOD + crack(5e-4, start_height=u), "--member", "pinion", name="s.csv")[0] == 0
+    assert run(tmp_path, GOOD + crack(5e-4, mouth_radius=r, model=SECTION), "--member", "pinion", name="m.csv")[0] == 0
+    assert run(tmp_path, GOOD + crack(5e-4, start_height=u, model=SECTION), "--member", "pinion", name="s.csv")[0] == 0
     _, by_mouth = read(tmp_path / "m.csv")
     _, by_height = read(tmp_path / "s.csv")
     assert np.allclose(by_mouth["tooth_compliance"], by_height["tooth_compliance"], rtol=1e-12)

@@ -28,18 +28,52 @@ def _tooth(pair, member, depth, n=7, **kw):
 
 
 def _tada_ref(s, w, arm, a1, young, width):
-    """Independent closed form: ΔC = (2/(E B)) ∫₀^a π a' (σ_M F_M + σ_N F_N)² da' (Tada's edge crack, per B)."""
+    """Independent closed form: ΔC = (2/(E B)) ∫₀^a π a' [(σ_M F_M + σ_N F_N)² + η (τ F_V)²] da' (Tada's edge crack,
+    per B; F_V = 1.122 g)."""
     def f(x):
         g = 0.5 * math.pi * x
         base = math.sqrt(math.tan(g) / g) / math.cos(g)
         fm = base * (0.923 + 0.199 * (1 - math.sin(g)) ** 4)
         fn = base * (0.752 + 2.02 * x + 0.37 * (1 - math.sin(g)) ** 3)
-        return fm, fn
+        return fm, fn, 1.122 * base
 
-    sm, sn = 6 * math.cos(a1) * arm / w**2, -math.sin(a1) / w
-    integrand = lambda a: math.pi * a * (sm * f(a / w)[0] + sn * f(a / w)[1]) ** 2
+    sm, sn, tv = 6 * math.cos(a1) * arm / w**2, -math.sin(a1) / w, math.cos(a1) / w
+
+    def integrand(a):
+        fm, fn, fv = f(a / w)
+        return math.pi * a * (C.CRACK_ROOT_FACTOR * (sm * fm + sn * fn) ** 2 + C.CRACK_SHEAR_FACTOR * (tv * fv) ** 2)
+
     val = quad(integrand, 0.0, s * w, epsabs=0, epsrel=1e-12)[0]
     return 2.0 * val / (young * width)
+
+
+def _mouth_ref(pair, member, angle_deg=30.0, n=20001):
+    """The fillet's 30° tangent point from a dense sampling of the generated fillet (finite-difference tangents)."""
+    from jgear.geometry import fillet_profile
+
+    x, y = (np.asarray(v) for v in fillet_profile(pair, member, n))
+    ang = np.degrees(np.arctan2(np.abs(np.gradient(y)), np.gradient(x)))
+    i = int(np.argmax(ang <= angle_deg))
+    w = (ang[i - 1] - angle_deg) / (ang[i - 1] - ang[i])
+    return x[i - 1] + w * (x[i] - x[i - 1]), y[i - 1] + w * (y[i] - y[i - 1])
+
+
+@pytest.mark.parametrize("teeth, module", [((23, 84), 2e-3), ((30, 60), 3e-3)])
+def test_crack_mouth_is_the_fillets_30_degree_point(teeth, module):
+    from jgear.geometry import fillet_point_at_tangent
+
+    pair = GearPair(teeth, module)
+    for member in (0, 1):
+        got = [float(v) for v in fillet_point_at_tangent(pair, member)]
+        assert got == pytest.approx(_mouth_ref(pair, member), abs=2e-9)  # m
+        geom = ToothGeometry.of(pair, member)
+        assert float(geom.mouth_height) == pytest.approx(got[0] - float(pair.root_radius[member]), abs=1e-15)
+        assert 0.0 < float(geom.mouth_height) < 0.5 * module  # on the fillet, above the root circle
+    # differentiable in the pair's leaves: d(mouth)/d(module) against central differences
+    f = lambda m: fillet_point_at_tangent(GearPair(teeth, m), 0)[1]
+    h = 1e-7
+    assert float(jax.grad(f)(module)) == pytest.approx((float(f(module + h)) - float(f(module - h))) / (2 * h),
+                                                       rel=1e-5)
 
 
 @pytest.mark.parametrize("member", [0, 1])
@@ -51,13 +85,15 @@ def test_root_term_matches_its_closed_form(member, depth):
     a1 = np.array([0.02, 0.2, 0.4])
     z_lo, z_hi = jnp.zeros(1), jnp.full(1, float(pair.face_width))
     got = np.asarray(crack.root_change(geom, jnp.asarray(a1)[:, None], z_lo, z_hi))[:, 0]
-    w = C.CRACK_STRIP_FACTOR * 2 * float(crack.reference_thickness(geom))
+    x_m, y_m = _mouth_ref(pair, member)
+    w = 2 * y_m
     s = depth * math.sin(math.radians(45)) / w
     for i, a in enumerate(a1):
         uf = float(load_line_distance(a, geom.alpha2, geom.base_radius, geom.root_radius))
-        arm = uf + C.CRACK_ARM_FACTOR * depth * math.cos(math.radians(45))
-        ref = C.CRACK_ROOT_FACTOR * _tada_ref(s, w, arm, a, float(pair.young), float(pair.face_width))
-        assert got[i] == pytest.approx(ref, rel=1e-9)
+        arm = (uf - (x_m - float(pair.root_radius[member])) + C.CRACK_PIVOT_FACTOR * y_m
+               + C.CRACK_ARM_FACTOR * depth * math.cos(math.radians(45)))
+        ref = _tada_ref(s, w, arm, a, float(pair.young), float(pair.face_width))
+        assert got[i] == pytest.approx(ref, rel=1e-7)
 
 
 @pytest.mark.parametrize("depth", [2e-4, 1e-3, 2e-3, 3e-3])
@@ -81,6 +117,7 @@ def test_section_part_matches_quadrature(pair_23_84, depth):
             assert h[i] + float(c[i, 0]) == pytest.approx(r, rel=2e-7, abs=1e-22)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_root_model_zero_depth_is_healthy_bit_for_bit():
     pair = _pair()
     for member in (0, 1):
@@ -136,9 +173,11 @@ def test_partial_crack_across_the_face_is_between():
     assert np.all(healthy < part) and np.all(part < full)
 
 
-# ---- against the project's FE (ratio cracked/healthy) ------------------------------------------------------------
+# ---- against the project's FE (cracked compliance, and the ratio cracked/healthy) ---------------------------------
 
-def _fe_ratio_error(pair, member, depths, n=4):
+def _fe_errors(pair, member, depths, n=4):
+    """Per depth (mm): jgear's cracked tooth compliance against the FE's (jgear/FE − 1, the issue's measure) and the
+    error of the cracked/healthy ratio (which leaves the healthy tooth's own error out)."""
     pytest.importorskip("skfem")
     pytest.importorskip("triangle")
     from jgear.fe import CrackSpec, fe_tooth_compliance
@@ -150,21 +189,26 @@ def _fe_ratio_error(pair, member, depths, n=4):
     out = {}
     for q in depths:
         fe = fe_tooth_compliance(pair, member, a1, crack=CrackSpec(q, 45.0)).compliance
-        out[q] = (_tooth(pair, member, q * 1e-3, n) / jg0) / (fe / fe0) - 1.0
+        jg = _tooth(pair, member, q * 1e-3, n)
+        out[q] = (jg / fe - 1.0, (jg / jg0) / (fe / fe0) - 1.0)
     return out
 
 
+@pytest.mark.slow  # 20 s
 def test_root_model_against_fe_23_tooth_pinion():
-    """The fit geometry's hardest member: within 15 % at 1 and 2 mm (the section model alone: -31…+35 % at 2 mm)."""
-    for q, err in _fe_ratio_error(_pair(), 0, (1.0, 2.0)).items():
-        assert np.all(np.abs(err) < 0.15), (q, err)
+    """The fit geometry's slenderest member (r_f < r_b): within 10 % of the FE at 1 and 2 mm (measured 2.9 % and
+    8.8 %; the section model: -27…+37 % at 2 mm)."""
+    for q, (err, ratio) in _fe_errors(_pair(), 0, (1.0, 2.0)).items():
+        assert np.all(np.abs(err) < 0.10), (q, err)
+        assert np.all(np.abs(ratio) < 0.12), (q, ratio)
 
 
 def test_root_model_against_fe_held_out_60_teeth_module_3():
-    """A geometry the model was not fitted on (z = 60, m = 3 mm, r_f > r_b)."""
+    """A geometry the model was not fitted on (z = 60, m = 3 mm, r_f > r_b): measured 3.1 % at 2 mm."""
     pair = GearPair((30, 60), 3e-3, bore_radius=(0.015, 0.030))
-    for q, err in _fe_ratio_error(pair, 1, (2.0,)).items():
-        assert np.all(np.abs(err) < 0.15), (q, err)
+    for q, (err, ratio) in _fe_errors(pair, 1, (2.0,)).items():
+        assert np.all(np.abs(err) < 0.10), (q, err)
+        assert np.all(np.abs(ratio) < 0.12), (q, ratio)
 
 
 @pytest.mark.slow
@@ -172,6 +216,8 @@ def test_root_model_against_fe_held_out_60_teeth_module_3():
     ((23, 84), 2e-3, (0.008, 0.030), 0), ((23, 84), 2e-3, (0.008, 0.030), 1), ((45, 60), 2e-3, (0.014, 0.019), 0),
     ((45, 60), 2e-3, (0.014, 0.019), 1), ((30, 60), 3e-3, (0.015, 0.030), 0), ((30, 60), 3e-3, (0.015, 0.030), 1)])
 def test_root_model_against_fe_every_depth(teeth, module, bores, member):
+    """Every member of docs/faults.md's tables, 7 positions, q₀ = 0.5…2 mm: within 10 % (measured worst 8.8 %)."""
     pair = GearPair(teeth, module, bore_radius=bores)
-    for q, err in _fe_ratio_error(pair, member, (0.5, 1.0, 1.5, 2.0), n=7).items():
-        assert np.all(np.abs(err) < 0.15), (teeth, member, q, err)
+    for q, (err, ratio) in _fe_errors(pair, member, (0.5, 1.0, 1.5, 2.0), n=7).items():
+        assert np.all(np.abs(err) < 0.10), (teeth, member, q, err)
+        assert np.all(np.abs(ratio) < 0.12), (teeth, member, q, ratio)

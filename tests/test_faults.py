@@ -55,7 +55,7 @@ def _zone_terms(mesh, fault, alpha1):
 def test_crack_compliance_matches_quadrature_in_x(pair_23_84, depth):
     """The cracked section integrated in α with a split at the limit line = scipy quad in x (reference_fault_quad)."""
     mesh = MeshStiffness(pair_23_84)
-    crack = RootCrack("pinion", 0, depth)
+    crack = RootCrack("pinion", 0, depth, model="section")  # Tian's section: what the quadrature integrates
     alpha1 = np.array([-0.05, 0.1, 0.3, 0.45])
     got, geom = _tooth_terms(mesh, crack, alpha1)
     p = pair_23_84
@@ -107,13 +107,14 @@ def test_pit_compliance_matches_quadrature_in_x(pair_23_84):
     assert strip_changed == 2  # and in the strip above it at 0.25 and 0.3 (the contact on or above the pit)
 
 
-ZERO_FAULTS = [
+ZERO_FAULTS = [  # 8-25 s each: two in the default tier, the others in the second (the default one's 10 minutes)
     RootCrack("pinion", 3, 0.0),
-    RootCrack("gear", 10, 0.0, crack_width=0.01, front_exponent=0.5),
     _pit(depth=0.0),
-    _pit("gear", 10, width=0.0),
-    EllipsoidPit("pinion", 3, 3e-3, 0.01, 1e-3, 5e-3, 0.0, 0.2),
-    IrregularPit("gear", 10, [0.5, 0.004], [1.0, 0.012], [0.0], 2.0e-3, 3.0e-3),
+    pytest.param(RootCrack("gear", 10, 0.0, crack_width=0.01, front_exponent=0.5), marks=pytest.mark.slow),
+    pytest.param(RootCrack("pinion", 3, 0.0, model="section"), marks=pytest.mark.slow),
+    pytest.param(_pit("gear", 10, width=0.0), marks=pytest.mark.slow),
+    pytest.param(EllipsoidPit("pinion", 3, 3e-3, 0.01, 1e-3, 5e-3, 0.0, 0.2), marks=pytest.mark.slow),
+    pytest.param(IrregularPit("gear", 10, [0.5, 0.004], [1.0, 0.012], [0.0], 2.0e-3, 3.0e-3), marks=pytest.mark.slow),
 ]
 
 
@@ -184,10 +185,11 @@ def _sweep_min_mean(mesh, where, values):
     "fault, where, upper",
     [
         (RootCrack("pinion", 3, 1e-3), lambda m: m.faults[0].depth, 4.5e-3),
-        (_pit(), lambda m: m.faults[0].length, 1.8e-3),
-        (_pit(), lambda m: m.faults[0].width, 0.02),
+        pytest.param(_pit(), lambda m: m.faults[0].length, 1.8e-3, marks=pytest.mark.slow),
+        pytest.param(_pit(), lambda m: m.faults[0].width, 0.02, marks=pytest.mark.slow),
         (_pit(), lambda m: m.faults[0].depth, 8e-4),
-        (EllipsoidPit("pinion", 3, 3e-3, 0.01, 1.5e-3, 8e-3, 3e-4, 0.3), lambda m: m.faults[0].width, 0.011),
+        pytest.param(EllipsoidPit("pinion", 3, 3e-3, 0.01, 1.5e-3, 8e-3, 3e-4, 0.3), lambda m: m.faults[0].width,
+                     0.011, marks=pytest.mark.slow),
     ],
     ids=["crack depth", "pit length", "pit width", "pit depth", "ellipsoid width"],
 )
@@ -204,6 +206,7 @@ def test_stiffness_decreases_monotonically_with_severity(pair_23_84, fault, wher
     np.testing.assert_allclose(k[7], rev(one)[1], rtol=1e-14)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_crack_across_the_face_and_slices(pair_23_84):
     p = pair_23_84
     full = mean(MeshStiffness(p, faults=(RootCrack("pinion", 0, 2e-3),)))
@@ -228,7 +231,7 @@ def test_crack_past_the_centre_line_is_continuous_and_bounded(pair_23_84):
     # no jump where the crack crosses the centre line: both one-sided differences follow the same slope
     left, right = kmean[1] - kmean[0], kmean[2] - kmean[1]
     assert left < 0 and right < 0 and abs(right - left) < 0.3 * abs(left)
-    with pytest.raises(ValueError, match=r"fault\.depth: .*must be < 2 h_c / sin\(angle\)"):
+    with pytest.raises(ValueError, match=r"fault\.depth: .*must be < 2 (h_c|min\(h_c, y_m\)) / sin\(angle\)"):
         MeshStiffness(p, faults=(RootCrack("pinion", 0, 2.01 * q_centre),))
 
 
@@ -260,13 +263,15 @@ def test_mean_is_exact_integral_of_the_faulty_curve(pair_23_84):
         # ~15-20 s each: the crack angle and the deep crack run in the slow tier (the default one's 10 minutes)
         pytest.param(RootCrack("pinion", 3, 1e-3), lambda m: m.faults[0].angle, 0.9, marks=pytest.mark.slow),
         pytest.param(RootCrack("pinion", 3, 3e-3), lambda m: m.faults[0].depth, 3.1e-3, marks=pytest.mark.slow),
+        pytest.param(RootCrack("pinion", 3, 1e-3, model="section"), lambda m: m.faults[0].depth, 1.3e-3, marks=pytest.mark.slow),
         (_pit(), lambda m: m.faults[0].depth, 3e-4),
-        (_pit(), lambda m: m.faults[0].length, 1.1e-3),
-        (_pit(), lambda m: m.faults[0].width, 6e-3),
+        pytest.param(_pit(), lambda m: m.faults[0].length, 1.1e-3, marks=pytest.mark.slow),
+        pytest.param(_pit(), lambda m: m.faults[0].width, 6e-3, marks=pytest.mark.slow),
         pytest.param(EllipsoidPit("pinion", 3, 3e-3, 0.01, 1.5e-3, 8e-3, 3e-4, 0.3), lambda m: m.faults[0].length,
                      1.6e-3, marks=pytest.mark.slow),
     ],
-    ids=["crack depth", "crack angle", "deep crack", "pit depth", "pit length", "pit width", "ellipsoid length"],
+    ids=["crack depth", "crack angle", "deep crack", "section crack depth", "pit depth", "pit length", "pit width",
+         "ellipsoid length"],
 )
 def test_gradients_match_finite_differences(pair_23_84, fault, where, value):
     base = MeshStiffness(pair_23_84, faults=(fault,))
@@ -296,6 +301,7 @@ def test_vmap_jit_grad_over_pairs_of_severities(pair_23_84):
     assert float(gd) < 0 and float(gp) < 0
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_table_carries_every_fault_to_the_dynamics(pair_23_84):
     from jgear.faults import ProfileError, TipRelief
     from jgear.stiffness import tabulate
@@ -322,16 +328,16 @@ def test_crack_start_position(pair_23_84):
     rb, rf = float(geom.base_radius), float(geom.root_radius)
     u_c = np.minimum(np.asarray(geom.contact_height(alpha1)), rb / np.cos(alpha1) - rf)
     start = 1.5e-3
-    d = [np.asarray(v[:, 0]) for v in RootCrack("pinion", 0, 8e-4, start_height=start).compliance_change(
+    d = [np.asarray(v[:, 0]) for v in RootCrack("pinion", 0, 8e-4, start_height=start, model="section").compliance_change(
         geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)]
     below = u_c < start - 1e-9
     assert below.any() and (~below).any()
     assert np.all(d[0][below] == 0) and np.all(d[0][~below] > 0)
-    zero = RootCrack("pinion", 0, 0.0, start_height=start).compliance_change(
+    zero = RootCrack("pinion", 0, 0.0, start_height=start, model="section").compliance_change(
         geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
     assert all(float(jnp.abs(v).max()) == 0.0 for v in zero)
-    root = RootCrack("pinion", 0, 8e-4).compliance_change(geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
-    same = RootCrack("pinion", 0, 8e-4, start_height=1e-6).compliance_change(
+    root = RootCrack("pinion", 0, 8e-4, model="section").compliance_change(geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
+    same = RootCrack("pinion", 0, 8e-4, start_height=1e-6, model="section").compliance_change(
         geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
     for a, b in zip(root, same):
         np.testing.assert_array_equal(a, b)

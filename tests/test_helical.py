@@ -101,6 +101,7 @@ def test_zero_helix_slicing_equals_spur():
         np.testing.assert_allclose(sliced, spur, rtol=1e-9)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_slices_converge_to_the_face_integral():
     # m → ∞: k(θ) = Σ_pairs ∫₀^b k'(θ_loc − z tan β_b / r_b1) dz with k' the stiffness per unit face width (every
     # compliance of the plain model ∝ 1/width); Gauss–Legendre in z between the contact edges (k' is smooth there).
@@ -173,6 +174,7 @@ def test_load_sharing_fixed_point_and_coupling_closed_form():
     assert np.all(kl.sum((-1, -2)) > 0) and np.all(kl[~touching] == 0)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_helical_options_on_the_seed_pair():
     p = seed_pair()
     F = TORQUE / float(p.base_radius[0])
@@ -253,6 +255,7 @@ def test_seed_special_ellipsoid_pits():
     assert (kmin[1] - kmin[2]) / kmin[1] > 0.158  # seed: 15.8 % apart; jgear's lost contact gives more (docs)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_general_and_irregular_pits_and_pit_outside_face():
     p = seed_pair()
     sap, tip = _active(p)
@@ -271,6 +274,7 @@ def test_general_and_irregular_pits_and_pit_outside_face():
         MeshStiffness(p, n_slices=N_SLICES, faults=(EllipsoidPit("pinion", 0, mid, 10e-3, 2e-3, 6e-3, 0.2e-3),))
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 # ---- gradients ----------------------------------------------------------------------------------------------------
 def test_gradients_match_central_differences():
     sap, tip = _active(seed_pair())

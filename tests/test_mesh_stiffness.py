@@ -61,7 +61,8 @@ def test_slicing_with_zero_helix_equals_spur(pair_23_84):
 
 
 @pytest.mark.parametrize("name, value",
-                         [("young", 2.06e11), ("face_width", 0.02), ("module", 2e-3), ("bore_radius", 1.0)])
+                         [("young", 2.06e11)] + [pytest.param(*v, marks=pytest.mark.slow)  # the second tier
+                                                 for v in (("face_width", 0.02), ("module", 2e-3), ("bore_radius", 1.0))])
 def test_gradients_match_central_differences(pair_23_84, name, value):
     def stats(v):
         mesh = MeshStiffness(_with(pair_23_84, name, v))
@@ -77,6 +78,7 @@ def test_gradients_match_central_differences(pair_23_84, name, value):
     assert np.all(np.abs(fd) > 0)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_vmap_over_1000_face_widths_equals_loop(pair_23_84):
     widths = jnp.linspace(0.005, 0.05, 1000)
 

@@ -178,6 +178,7 @@ def test_constraint_form_without_parametric_terms_is_the_seed_linear_model():
     np.testing.assert_allclose(a[3:, 3:], -np.linalg.solve(M, C), rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_constraint_form_matches_the_finite_stiffness_form_with_a_stiff_mesh():
     """Lees' linearised constraint (derived here by Lagrange with a rheonomic constraint) against the independent
     finite-stiffness form (errors at the actual angles, potential ½k w²): the combination lines agree within 2 %

@@ -8,7 +8,8 @@ keys, negative severities and out-of-bounds sizes raise :class:`CaseError` namin
 Kinds and their keys (defaults):
 
 - crack: tooth, depth, angle_deg (45), crack_width (face), front_exponent (0), start_height (0: the root),
-  mouth_radius (the fillet's 30° tangent point)
+  mouth_radius (the fillet's 30° tangent point), model ("root": the cracked root as an edge-cracked strip, checked
+  against FE; "section": Tian's stress-free section of the textbooks)
 - pitting: tooth, shape ("rectangular"): position, length, width, depth, face_position (mid-face); "ellipsoid": the
   same plus angle_deg (0); "irregular": lower, upper (polynomial coefficients, m), depth, u_start, u_end
 - profile_error: tooth (all), shape ("tip"), source ("amplitude"): amplitude; "tool": components; "machine":
@@ -32,7 +33,8 @@ from ..geometry import GearPair
 _KEYS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "crack": (
         ("tooth", "depth"),
-        {"angle_deg": 45.0, "crack_width": None, "front_exponent": 0.0, "start_height": 0.0, "mouth_radius": None},
+        {"angle_deg": 45.0, "crack_width": None, "front_exponent": 0.0, "start_height": 0.0, "mouth_radius": None,
+         "model": None},
     ),
     "pitting": (
         ("tooth",),
@@ -171,7 +173,7 @@ def fault_from_table(table: dict[str, Any], pair: GearPair, index: int = 0):
                     raise CaseError(f"{where}.mouth_radius: give either mouth_radius or start_height, not both")
                 start = _mouth_height(pair, m, num("mouth_radius"), where)
             return F.RootCrack(member, tooth, num("depth"), math.radians(num("angle_deg")), width,
-                               num("front_exponent"), start)
+                               num("front_exponent"), start, model=t["model"])
         if kind == "pitting":
             shape = t["shape"]
             face = float(pair.face_width) / 2 if t["face_position"] is None else num("face_position")

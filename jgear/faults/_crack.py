@@ -90,23 +90,26 @@ def _solve_limit(geom: ToothGeometry, hq, top, iterations: int = 48):
 
 
 def _tada(s):
-    """Tada's edge-crack geometry factors (pure bending F_M, tension F_N) of a strip, crack depth ratio s = a/W."""
+    """Tada's edge-crack geometry factors of a strip (pure bending F_M, tension F_N, and the shear F_V = 1.122 g:
+    the small-crack mode II factor with the same finite-width factor g), crack depth ratio s = a/W."""
     x = 0.5 * math.pi * s
     g = jnp.sqrt(jnp.tan(x) / x) / jnp.cos(x)
     fm = g * (0.923 + 0.199 * (1.0 - jnp.sin(x)) ** 4)
     fn = g * (0.752 + 2.02 * s + 0.37 * (1.0 - jnp.sin(x)) ** 3)
-    return fm, fn
+    return fm, fn, TADA_SHEAR * g
 
 
 def edge_crack_integrals(s, n: int = 24):
-    """∫₀¹ t F_i(st) F_j(st) dt for (M,M), (M,N), (N,N) (Gauss-Legendre; s in [0, 1))."""
+    """∫₀¹ t F_i(st) F_j(st) dt for (M,M), (M,N), (N,N) and the mode II (V,V), F_V = 1.122 g
+    (Gauss-Legendre; s in [0, 1))."""
     x, w = np.polynomial.legendre.leggauss(n)
     t = jnp.asarray(0.5 * (x + 1.0))
     w = jnp.asarray(0.5 * w)
     s = jnp.asarray(s)
     safe = jnp.where(s > 0.0, s, 0.5)[..., None]
-    fm, fn = _tada(safe * t)
-    return (w * t * fm * fm).sum(-1), (w * t * fm * fn).sum(-1), (w * t * fn * fn).sum(-1)
+    fm, fn, fv = _tada(safe * t)
+    return ((w * t * fm * fm).sum(-1), (w * t * fm * fn).sum(-1), (w * t * fn * fn).sum(-1),
+            (w * t * fv * fv).sum(-1))
 
 
 def partial_root_segment(alpha1, alpha2, base_radius, root_radius, top):
@@ -129,11 +132,17 @@ def partial_root_segment(alpha1, alpha2, base_radius, root_radius, top):
 
 
 CRACK_MODELS = ("root", "section")
-DEFAULT_CRACK_MODEL = "section"  # "root" once the tests that pin the section components follow (see docs/faults.md)
-CRACK_ZONE_FACTOR = 0.0  # κ
-CRACK_ROOT_FACTOR = 3.5  # β
-CRACK_ARM_FACTOR = 0.5  # λ
-CRACK_STRIP_FACTOR = 1.5  # γ
+DEFAULT_CRACK_MODEL = "root"  # the model that follows the FE (docs/faults.md); "section" is Tian's textbook model
+CRACK_ZONE_FACTOR = 0.0  # κ: height of a thinned zone (q sin α_c units) of the "root" model; 0 in the calibrated model
+# The "root" model's fitted constants (docs/faults.md, "The root crack model"): Tada's LEFM of the mouth section as it
+# stands (β = 1, strip width = the section's own 2 y_m); λ, μ place the cracked section's pivot on the lever arm, η
+# weighs the mode II (shear) term. Fitted by least squares on log(ΔC_jgear/ΔC_FE) of the project's FE (23/84 pinion
+# and gear, 45-tooth pinion; q₀ = 0.5…2 mm, 7 positions); 45/60 gear and 30/60 (m = 3 mm) held out.
+CRACK_ROOT_FACTOR = 1.0  # β
+CRACK_ARM_FACTOR = -0.886  # λ (per q₀ cos α_c)
+CRACK_PIVOT_FACTOR = 0.857  # μ (per y_m)
+CRACK_SHEAR_FACTOR = 1.833  # η
+TADA_SHEAR = 1.122  # mode II edge-crack factor at s → 0 (Tada), scaled by the finite-width factor g(s)
 
 def _solve_height(geom: ToothGeometry, u, top, iterations: int = 48):
     """α ∈ [α_tip, top] with height(α) = u (the height decreases monotonically in α there)."""
@@ -206,9 +215,22 @@ class RootCrack(AbstractToothFault):
         """h_c: half thickness of the widest section at or above the crack start, m."""
         return geom.half_thickness(self.reference_alpha(geom))
 
+    def mouth(self, geom: ToothGeometry) -> tuple[Float[Array, ""], Float[Array, ""]]:
+        """(height above the root circle, half thickness) of the crack's mouth, m: the fillet's 30° tangent point
+        for a root crack, the flank point at ``start_height`` otherwise."""
+        # a crack from the root circle is a root crack also where the involute meets the root circle (r_f ≥ r_b, whose
+        # root-end height is 0 only to round-off)
+        at_root = self.start_height <= jnp.maximum(geom.height(geom.root_end), 0.0)
+        return (jnp.where(at_root, geom.mouth_height, self.start_height),
+                jnp.where(at_root, geom.mouth_half_width, geom.half_thickness(self.start_alpha(geom))))
+
     def max_depth(self, geom: ToothGeometry) -> Float[Array, ""]:
-        """Depth at which the crack reaches the far flank, 2 h_c / sin α_c (m)."""
-        return 2.0 * self.reference_thickness(geom) / jnp.sin(self.angle)
+        """Depth at which the crack reaches the far flank, 2 h_c / sin α_c (m); the "root" model also stops where
+        it crosses its own mouth section (2 y_m / sin α_c) if that is narrower."""
+        half = self.reference_thickness(geom)
+        if self.model == "root":
+            half = jnp.minimum(half, self.mouth(geom)[1])
+        return 2.0 * half / jnp.sin(self.angle)
 
     def check(self, geom: ToothGeometry) -> None:
         super().check(geom)
@@ -227,10 +249,11 @@ class RootCrack(AbstractToothFault):
                                 f"got {float(self.start_height):g}")
         if concrete(self.depth, self.angle, self.start_height, geom):
             q, qmax = float(np.max(np.asarray(self.depth))), float(self.max_depth(geom))
+            bound = "2 min(h_c, y_m)" if self.model == "root" else "2 h_c"  # y_m: the mouth's half thickness
             if q >= qmax:
                 raise CaseError(
                     f"fault.depth: a crack of {q:.4g} m at {float(np.degrees(self.angle)):g} deg crosses the whole "
-                    f"{self.member} tooth; depth must be < 2 h_c / sin(angle) = {qmax:.4g} m"
+                    f"{self.member} tooth; depth must be < {bound} / sin(angle) = {qmax:.4g} m"
                 )
         if self.crack_width is not None and concrete(self.crack_width, geom):
             w, b = float(np.asarray(self.crack_width)), float(geom.face_width)
@@ -260,22 +283,27 @@ class RootCrack(AbstractToothFault):
         return CRACK_ZONE_FACTOR * q * jnp.sin(self.angle)
 
     def root_change(self, geom, alpha1, z_lo, z_hi):
-        """Cracked-root compliance (m/N) of the "root" model: the rotation and opening of an edge-cracked strip."""
+        """Cracked-root compliance (m/N) of the "root" model: the energy release of an edge-cracked strip, the
+        mouth section (width W = 2 y_m) under the load line's moment, axial and shear force (Tada's factors)."""
         width = z_hi - z_lo
         q = self.slice_depth(geom, 0.5 * (z_lo + z_hi))
-        w_strip = CRACK_STRIP_FACTOR * 2.0 * self.reference_thickness(geom)
+        h_m, y_m = self.mouth(geom)
+        w_strip = 2.0 * y_m
         s = q * jnp.sin(self.angle) / w_strip
         a1 = jnp.asarray(alpha1)
         uf = load_line_distance(a1, geom.alpha2, geom.base_radius, geom.root_radius)
-        # lever of the cracked root section to the load line: the section lies λ q cos α_c below the root circle
-        arm = uf + CRACK_ARM_FACTOR * q * jnp.cos(self.angle)
+        # lever of the load line about the cracked section's pivot: from the mouth (u_f − h_m), moved by μ y_m and
+        # λ q₀ cos α_c (fitted, see the constants)
+        arm = uf - h_m + CRACK_PIVOT_FACTOR * y_m + CRACK_ARM_FACTOR * q * jnp.cos(self.angle)
         sig_m = 6.0 * jnp.cos(a1) * arm / w_strip**2
         sig_n = -jnp.sin(a1) / w_strip
-        mm, mn, nn = edge_crack_integrals(s)
-        # ΔC = (2/(E B)) π a² ∫₀¹ t (σ_M F_M + σ_N F_N)² dt (per unit width stresses σ·B), a = s W
+        tau = jnp.cos(a1) / w_strip
+        mm, mn, nn, vv = edge_crack_integrals(s)
+        # ΔC = (2/(E B)) π a² ∫₀¹ t [(σ_M F_M + σ_N F_N)² + η (τ F_V)²] dt (per unit width stresses σ·B), a = s W
         a = s * w_strip
         c = 2.0 * math.pi * a**2 / (geom.young * width)
-        out = CRACK_ROOT_FACTOR * c * (sig_m**2 * mm + 2.0 * sig_m * sig_n * mn + sig_n**2 * nn)
+        out = c * (CRACK_ROOT_FACTOR * (sig_m**2 * mm + 2.0 * sig_m * sig_n * mn + sig_n**2 * nn)
+                   + CRACK_SHEAR_FACTOR * tau**2 * vv)
         return jnp.where(q > 0.0, out, 0.0)
 
     def section_change(self, geom, alpha1, z_lo, z_hi, n_nodes, zone=False, contact_zone=False):

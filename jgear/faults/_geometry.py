@@ -16,7 +16,7 @@ from jaxtyping import Array, ArrayLike, Float
 
 from .._members import MEMBERS as MEMBERS
 from .._members import member_index as member_index
-from ..geometry import GearPair
+from ..geometry import GearPair, fillet_point_at_tangent
 from ..tooth._tooth import involute_lower_limit
 
 
@@ -32,12 +32,15 @@ class ToothGeometry(eqx.Module):
     face_width: Float[Array, ""]
     sap_roll: Float[Array, ""]  # roll length at the start of active profile, m
     tip_roll: Float[Array, ""]
+    mouth_height: Float[Array, ""]  # the root fillet's 30° tangent point: height above the root circle, m
+    mouth_half_width: Float[Array, ""]  # ... and its half thickness, m (the default mouth of a root crack)
     teeth: int = eqx.field(static=True)
 
     @classmethod
     def of(cls, pair: GearPair, member: int) -> "ToothGeometry":
         i = member
         rho_tip = pair.tip_roll_length
+        mouth_x, mouth_y = fillet_point_at_tangent(pair, i)
         return cls(
             base_radius=pair.base_radius[i],
             root_radius=pair.root_radius[i],
@@ -48,6 +51,8 @@ class ToothGeometry(eqx.Module):
             face_width=pair.face_width,
             sap_roll=pair.line_of_action_length - rho_tip[1 - i],
             tip_roll=rho_tip[i],
+            mouth_height=mouth_x - pair.root_radius[i],
+            mouth_half_width=mouth_y,
             teeth=pair.teeth[i],
         )
 

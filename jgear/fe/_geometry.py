@@ -89,20 +89,12 @@ def flank(pair: GearPair, member: int, n_fillet: int, n_involute: int) -> np.nda
     return pts[keep]
 
 
-def fillet_point_at_tangent(pair: GearPair, member: int, angle_deg: float = 30.0, n: int = 2000) -> np.ndarray:
+def fillet_point_at_tangent(pair: GearPair, member: int, angle_deg: float = 30.0) -> np.ndarray:
     """Point of the +Y root fillet whose tangent makes ``angle_deg`` with the tooth centre line (ISO 6336's 30°
-    critical section), mm. The fillet tangent turns from across the centre line (90°, at the root circle) to along
-    the involute (a few degrees), so the point is unique."""
-    from ..geometry import fillet_profile
+    critical section), mm: :func:`jgear.geometry.fillet_point_at_tangent`, the mouth jgear's crack model uses."""
+    from ..geometry import fillet_point_at_tangent as point
 
-    x, y = (np.asarray(v) * MM for v in fillet_profile(pair, member, n))
-    ang = np.degrees(np.arctan2(np.abs(np.gradient(y)), np.gradient(x)))  # angle of the tangent to +X
-    ang = np.where(np.gradient(x) > 0, ang, 90.0)
-    i = int(np.argmax(ang <= angle_deg))
-    if i == 0:
-        raise ValueError(f"the fillet has no point whose tangent makes {angle_deg} deg with the centre line")
-    w = (ang[i - 1] - angle_deg) / (ang[i - 1] - ang[i])
-    return np.array([x[i - 1] + w * (x[i] - x[i - 1]), y[i - 1] + w * (y[i] - y[i - 1])])
+    return np.array([float(v) for v in point(pair, member, angle_deg)]) * MM
 
 
 def flank_point_at_radius(pts: np.ndarray, radius: float) -> np.ndarray:

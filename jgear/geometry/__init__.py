@@ -8,6 +8,7 @@ from ._involute import involute as involute
 from ._pair import GearPair as GearPair
 from ._pair import undercut_limit as undercut_limit
 from ._pair import validate as validate
+from ._profile import fillet_point_at_tangent as fillet_point_at_tangent
 from ._profile import fillet_profile as fillet_profile
 from ._profile import involute_profile as involute_profile
 from ._profile import tooth_profile as tooth_profile

@@ -8,6 +8,7 @@ curve with A fixed by the rack (h_fP, ρ_fP, profile shift). For helical gears t
 as a circle of radius ρ_fP (exact for spur gears; the true transverse round is slightly elliptical).
 """
 
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -24,16 +25,24 @@ def _rack(pair: GearPair):
     return m_t, a_t, rho, hfp, flat
 
 
-def fillet_profile(pair: GearPair, member: int, n: int = 40) -> tuple[Float[Array, " n"], Float[Array, " n"]]:
-    """(X, Y) of the root fillet of ``member`` (0 pinion, 1 gear), from the root circle to the involute start."""
+def _fillet_limits(pair: GearPair, member: int):
+    """Rack-generation parameters of the fillet: φ at the root circle and at the involute start."""
     r = pair.pitch_radius[member]
-    z = pair.teeth[member]
     x_shift = pair.profile_shift[member] * pair.module
     _, a_t, rho, hfp, flat = _rack(pair)
     u_c, v_c = flat, hfp - rho  # tip-round centre in rack coordinates (v into the gear)
     phi0 = -u_c / r  # round centre right under the pitch point: generates the root circle
     phi1 = ((v_c - x_shift) / jnp.tan(a_t) - u_c) / r  # round normal = flank normal: the involute begins
-    phi = jnp.linspace(phi0, phi1, n)
+    return phi0, phi1
+
+
+def _fillet_xy(pair: GearPair, member: int, phi):
+    """(X, Y) of the fillet point generated at the rolling angle ``phi`` (any shape)."""
+    r = pair.pitch_radius[member]
+    z = pair.teeth[member]
+    x_shift = pair.profile_shift[member] * pair.module
+    _, a_t, rho, hfp, flat = _rack(pair)
+    u_c, v_c = flat, hfp - rho
     cx = u_c + r * phi
     cy = r + x_shift - v_c
     dx, dy = cx, cy - r
@@ -45,6 +54,40 @@ def fillet_profile(pair: GearPair, member: int, n: int = 40) -> tuple[Float[Arra
     from_space_centre = jnp.abs(jnp.arctan2(gx, gy))
     half = jnp.pi / z - from_space_centre
     return radius * jnp.cos(half), radius * jnp.sin(half)
+
+
+def fillet_profile(pair: GearPair, member: int, n: int = 40) -> tuple[Float[Array, " n"], Float[Array, " n"]]:
+    """(X, Y) of the root fillet of ``member`` (0 pinion, 1 gear), from the root circle to the involute start."""
+    phi0, phi1 = _fillet_limits(pair, member)
+    return _fillet_xy(pair, member, jnp.linspace(phi0, phi1, n))
+
+
+def fillet_point_at_tangent(pair: GearPair, member: int, angle_deg: float = 30.0,
+                            iterations: int = 48) -> tuple[Float[Array, ""], Float[Array, ""]]:
+    """(X, Y) (m, tooth frame) of the root-fillet point whose tangent makes ``angle_deg`` with the tooth centre line
+    (ISO 6336's 30° critical section; the default mouth of a root crack).
+
+    The tangent turns from across the centre line (90°, at the root circle) to along the involute (a few degrees) as
+    the rolling angle φ runs over the fillet: bisection on φ (``iterations`` halvings, fixed), then one Newton step
+    so that the point is differentiable in the pair's leaves (implicit function theorem)."""
+    phi0, phi1 = _fillet_limits(pair, member)
+    target = jnp.deg2rad(angle_deg)
+
+    def angle(phi):
+        (_, _), (dx, dy) = jax.jvp(lambda p: _fillet_xy(pair, member, p), (phi,), (jnp.ones_like(phi),))
+        return jnp.arctan2(jnp.abs(dy), dx)  # from the +X axis (the centre line)
+
+    def halve(_, bounds):
+        lo, hi = bounds
+        mid = 0.5 * (lo + hi)
+        steep = angle(mid) > target  # still below the 30° point (nearer the root circle)
+        return jnp.where(steep, mid, lo), jnp.where(steep, hi, mid)
+
+    lo, hi = jax.lax.fori_loop(0, iterations, halve, (phi0, phi1))
+    phi = jax.lax.stop_gradient(0.5 * (lo + hi))
+    g, dg = jax.jvp(angle, (phi,), (jnp.ones_like(phi),))
+    phi = phi - (g - target) / dg + jax.lax.stop_gradient((g - target) / dg)  # value kept, derivative implicit
+    return _fillet_xy(pair, member, phi)
 
 
 def involute_profile(
