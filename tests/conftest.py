@@ -5,12 +5,20 @@ import os
 if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false "
                                "intra_op_parallelism_threads=1").strip()
-# JGEAR_TEST_XLA_O0=1 compiles without LLVM's optimisation passes (IEEE semantics unchanged: XLA's fast-math stays
-# off). It halves the compile-heavy tests (4 of them: 183 s -> 78 s) but slows the runtime-heavy ones (the
-# differentiable-layer example 115 s -> 240 s); a clean CI run with it took 20.7 min against 18.2 min without, so it
-# is off by default.
-if os.environ.get("JGEAR_TEST_XLA_O0") == "1":
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
+# XLA's LLVM optimisation passes (IEEE semantics unchanged either way: XLA's fast-math stays off). The default tier
+# (README's command: addopts' `-m 'not slow'`) is compile-bound, since its long runtime-bound tests are in the slow
+# tier, so it compiles without them (`--xla_backend_optimization_level=0`, set in pytest_configure, before the first
+# jax computation of the process); the slow tier keeps them (its end-to-end runs are runtime-bound: the
+# differentiable-layer example 115 s -> 240 s at O0). JGEAR_TEST_XLA_O0=1 forces O0 on every tier, =0 turns it off.
+_O0 = " --xla_backend_optimization_level=0"
+
+
+def pytest_configure(config):
+    force = os.environ.get("JGEAR_TEST_XLA_O0")
+    default_tier = (getattr(config.option, "markexpr", "") or "").strip() == "not slow"
+    if force == "1" or (force != "0" and default_tier):
+        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + _O0).strip()
+
 
 import jax
 import pytest

@@ -39,6 +39,7 @@ def test_share_load_matches_root_finder():
         assert np.all(loads[k == 0] == 0)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_zero_error_equals_healthy_and_loads_balance(pair_23_84):
     F = _load(pair_23_84)
     healthy = MeshStiffness(pair_23_84)

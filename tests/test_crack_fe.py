@@ -127,7 +127,7 @@ def test_root_model_zero_depth_is_healthy_bit_for_bit():
     assert np.array_equal(np.asarray(z.revolution(16)), np.asarray(mesh.revolution(16)))
 
 
-@pytest.mark.parametrize("member", [0, 1])
+@pytest.mark.parametrize("member", [0, pytest.param(1, marks=pytest.mark.slow)])  # ~17-22 s each
 def test_root_model_monotone_in_depth_past_the_centre_line(member):
     pair = _pair()
     geom = ToothGeometry.of(pair, member)
@@ -203,6 +203,7 @@ def test_root_model_against_fe_23_tooth_pinion():
         assert np.all(np.abs(ratio) < 0.12), (q, ratio)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_root_model_against_fe_held_out_60_teeth_module_3():
     """A geometry the model was not fitted on (z = 60, m = 3 mm, r_f > r_b): measured 3.1 % at 2 mm."""
     pair = GearPair((30, 60), 3e-3, bore_radius=(0.015, 0.030))

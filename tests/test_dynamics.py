@@ -38,6 +38,7 @@ def test_backlash_function():
     np.testing.assert_array_equal(backlash(x, 0.0, 1.0), [-3.0, -1.0, 0.0, 0.0, 1.0])
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_a_pair_with_a_gap_beyond_the_approach_carries_no_load(pair_23_84):
     """Unilateral contact per pair: with a 15 µm tip error (gaps up to 15 µm) and an approach of 5 µm, the mesh
     force is the sum over the pairs whose gap is below 5 µm of k_i (δ − g_i), never negative, and continuous in δ."""

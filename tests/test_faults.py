@@ -264,7 +264,7 @@ def test_mean_is_exact_integral_of_the_faulty_curve(pair_23_84):
         pytest.param(RootCrack("pinion", 3, 1e-3), lambda m: m.faults[0].angle, 0.9, marks=pytest.mark.slow),
         pytest.param(RootCrack("pinion", 3, 3e-3), lambda m: m.faults[0].depth, 3.1e-3, marks=pytest.mark.slow),
         pytest.param(RootCrack("pinion", 3, 1e-3, model="section"), lambda m: m.faults[0].depth, 1.3e-3, marks=pytest.mark.slow),
-        (_pit(), lambda m: m.faults[0].depth, 3e-4),
+        pytest.param(_pit(), lambda m: m.faults[0].depth, 3e-4, marks=pytest.mark.slow),
         pytest.param(_pit(), lambda m: m.faults[0].length, 1.1e-3, marks=pytest.mark.slow),
         pytest.param(_pit(), lambda m: m.faults[0].width, 6e-3, marks=pytest.mark.slow),
         pytest.param(EllipsoidPit("pinion", 3, 3e-3, 0.01, 1.5e-3, 8e-3, 3e-4, 0.3), lambda m: m.faults[0].length,

@@ -70,6 +70,7 @@ def test_stiffness_and_contact_width_agree_while_the_pit_is_in_mesh(models):
         assert np.isfinite(np.asarray(getattr(s, name))).all(), name
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_six_slice_batch_is_finite(models):
     """The vmapped batch on test_helical_dynamics.py's jump-aligned grid, 30–32.5 ms (with the step at 30.108 ms that
     went non-finite), started from each case's static equilibrium: three revolutions bring the mesh back to its phase

@@ -41,6 +41,7 @@ def test_mean_is_the_integral_mean(pair_23_84):
     assert float(call(mesh, theta).mean()) == pytest.approx(float(mesh.mean()), rel=2e-5)
 
 
+@pytest.mark.slow  # moved to the second tier to keep the default pytest under 10 minutes (2 cores)
 def test_table_interpolant_matches_direct(pair_23_84):
     mesh = MeshStiffness(pair_23_84)
     table = tabulate(mesh)

@@ -177,7 +177,7 @@ def _check_recovery(result, truth, where):
 
 @pytest.mark.parametrize("truth", [
     pytest.param(support(1e7, 1e9, 0.01, 0.10, (0.3, -0.3), (0.3, 0.2)), marks=pytest.mark.slow),  # ~15 s
-    support(1e9, 1e7, 0.10, 0.01, (-0.1, 0.3), (-0.2, 0.3)),
+    pytest.param(support(1e9, 1e7, 0.10, 0.01, (-0.1, 0.3), (-0.2, 0.3)), marks=pytest.mark.slow),  # ~16 s
     support(2e8, 3e8, 0.02, 0.05, (0.3, 0.3), (0.1, -0.1)),
 ], ids=["1e7-1e9", "1e9-1e7", "close-modes"])
 def test_recovery_from_10x_off_guesses(truth):
