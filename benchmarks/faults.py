@@ -41,7 +41,8 @@ def main(quick: bool = False):
     from reference_fault_quad import tooth_compliance_ref
 
     pair = GearPair((23, 84), 2e-3, math.radians(20), 0.02, bore_radius=(0.008, 0.030))
-    mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1e-3),))
+    mesh = MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1e-3),))  # the default ("root") crack model
+    section = MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1e-3, model="section"),))  # Tian's, for the quad
     depths = jnp.linspace(0.0, 3e-3, 1000)
     where = lambda m: m.faults[0].depth
     rows = []
@@ -49,6 +50,9 @@ def main(quick: bool = False):
     severity_sweep(mesh, where, depths)[1].block_until_ready()
     b, m = best_of(lambda: severity_sweep(mesh, where, depths)[1])
     rows.append(("jgear severity_sweep (vmap, one jitted call)", b, m, f"{b / 1000:.2e} s/case"))
+    severity_sweep(section, where, depths)[1].block_until_ready()
+    b, m = best_of(lambda: severity_sweep(section, where, depths)[1])
+    rows.append(("  the same, model=\"section\" (Tian's)", b, m, f"{b / 1000:.2e} s/case"))
 
     single = eqx.filter_jit(lambda mm, q: eqx.tree_at(where, mm, q).revolution(64)[1])
     single(mesh, depths[0]).block_until_ready()
@@ -57,9 +61,11 @@ def main(quick: bool = False):
     for q in depths[:n_loop]:
         single(mesh, q).block_until_ready()
     t_loop = (time.perf_counter() - t) * 1000 / n_loop
-    rows.append(("jgear loop of 1000 jitted single cases", t_loop, t_loop, f"{t_loop / 1000:.2e} s/case"))
+    rows.append(("jgear loop of 1000 jitted single cases (root model)", t_loop, t_loop, f"{t_loop / 1000:.2e} s/case"))
 
-    # scipy reference: the cracked pinion tooth at the local angles of one engagement (one case)
+    # scipy reference: the cracked pinion tooth at the local angles of one engagement (one case), Tian's section
+    # model (the quadrature integrates it; the root model's closed form is checked in tests/test_crack_fe.py)
+    mesh = section
     geom = mesh.member_geometry(0)
     start, end = (float(v) for v in pair.contact_window)
     local = (np.arange(math.ceil(start / (2 * math.pi / 1472)), math.floor(end / (2 * math.pi / 1472)) + 1)
@@ -88,9 +94,9 @@ def main(quick: bool = False):
     print(f"{'case':60s} {'best s':>10s} {'median s':>10s}  note")
     for name, b, m, note in rows:
         print(f"{name:60s} {b:10.4f} {m:10.4f}  {note}")
-    k = np.asarray(severity_sweep(mesh, where, depths)[1])
-    print(f"speed-up of the sweep over the loop: {rows[1][1] / rows[0][1]:.0f}x; "
-          f"over scipy: {rows[2][1] / rows[0][1]:.0f}x")
+    k = np.asarray(severity_sweep(MeshStiffness(pair, faults=(RootCrack("pinion", 3, 1e-3),)), where, depths)[1])
+    print(f"speed-up of the sweep over the loop: {rows[2][1] / rows[0][1]:.0f}x; "
+          f"over scipy (section model): {rows[3][1] / rows[1][1]:.0f}x")
     print(f"min stiffness at 0 / 1.5 / 3 mm: {k[0].min():.4e} / {k[500].min():.4e} / {k[-1].min():.4e} N/m")
 
 
