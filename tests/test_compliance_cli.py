@@ -125,7 +125,8 @@ def test_the_case_crack_on_its_tooth(tmp_path):
 
 
 def test_crack_mouth_radius(tmp_path):
-    """(Tian's section model.) A mouth on the fillet is the beam's root crack (the default, the 30° tangent point, is on the fillet); on the
+    """(Tian's section model.) A mouth on the fillet is the beam's root crack (the default, the 30° tangent point, is
+    on the fillet); on the
     involute it starts at that point's height (loads crossing the centre line below it see nothing); both keys, or a
     radius off the flank, are refused."""
     pair = load_case(example_case_path()).pair

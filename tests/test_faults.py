@@ -263,7 +263,8 @@ def test_mean_is_exact_integral_of_the_faulty_curve(pair_23_84):
         # ~15-20 s each: the crack angle and the deep crack run in the slow tier (the default one's 10 minutes)
         pytest.param(RootCrack("pinion", 3, 1e-3), lambda m: m.faults[0].angle, 0.9, marks=pytest.mark.slow),
         pytest.param(RootCrack("pinion", 3, 3e-3), lambda m: m.faults[0].depth, 3.1e-3, marks=pytest.mark.slow),
-        pytest.param(RootCrack("pinion", 3, 1e-3, model="section"), lambda m: m.faults[0].depth, 1.3e-3, marks=pytest.mark.slow),
+        pytest.param(RootCrack("pinion", 3, 1e-3, model="section"), lambda m: m.faults[0].depth, 1.3e-3,
+                     marks=pytest.mark.slow),
         pytest.param(_pit(), lambda m: m.faults[0].depth, 3e-4, marks=pytest.mark.slow),
         pytest.param(_pit(), lambda m: m.faults[0].length, 1.1e-3, marks=pytest.mark.slow),
         pytest.param(_pit(), lambda m: m.faults[0].width, 6e-3, marks=pytest.mark.slow),
@@ -328,15 +329,17 @@ def test_crack_start_position(pair_23_84):
     rb, rf = float(geom.base_radius), float(geom.root_radius)
     u_c = np.minimum(np.asarray(geom.contact_height(alpha1)), rb / np.cos(alpha1) - rf)
     start = 1.5e-3
-    d = [np.asarray(v[:, 0]) for v in RootCrack("pinion", 0, 8e-4, start_height=start, model="section").compliance_change(
-        geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)]
+    crack = RootCrack("pinion", 0, 8e-4, start_height=start, model="section")
+    d = [np.asarray(v[:, 0])
+         for v in crack.compliance_change(geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)]
     below = u_c < start - 1e-9
     assert below.any() and (~below).any()
     assert np.all(d[0][below] == 0) and np.all(d[0][~below] > 0)
     zero = RootCrack("pinion", 0, 0.0, start_height=start, model="section").compliance_change(
         geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
     assert all(float(jnp.abs(v).max()) == 0.0 for v in zero)
-    root = RootCrack("pinion", 0, 8e-4, model="section").compliance_change(geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
+    root = RootCrack("pinion", 0, 8e-4, model="section").compliance_change(
+        geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
     same = RootCrack("pinion", 0, 8e-4, start_height=1e-6, model="section").compliance_change(
         geom, jnp.asarray(alpha1)[:, None], *mesh.slice_bounds, 16)
     for a, b in zip(root, same):

@@ -63,7 +63,8 @@ def test_slicing_with_zero_helix_equals_spur(pair_23_84):
 
 @pytest.mark.parametrize("name, value",
                          [("young", 2.06e11)] + [pytest.param(*v, marks=pytest.mark.slow)  # the second tier
-                                                 for v in (("face_width", 0.02), ("module", 2e-3), ("bore_radius", 1.0))])
+                                                 for v in (("face_width", 0.02), ("module", 2e-3),
+                                                           ("bore_radius", 1.0))])
 def test_gradients_match_central_differences(pair_23_84, name, value):
     def stats(v):
         mesh = MeshStiffness(_with(pair_23_84, name, v))
