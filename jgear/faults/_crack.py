@@ -198,8 +198,10 @@ class RootCrack(AbstractToothFault):
         return s
 
     def at_root(self, geom: ToothGeometry):
-        """Whether the crack starts at the root (below the involute: the root segment is cracked too)."""
-        return self.start_height <= geom.height(geom.root_end)
+        """Whether the crack starts at the root (below the involute: the root segment is cracked too). A crack from the
+        root circle is one also where the involute meets the root circle (r_f ≥ r_b, whose root-end height is 0 only
+        to round-off)."""
+        return self.start_height <= jnp.maximum(geom.height(geom.root_end), 0.0)
 
     def start_alpha(self, geom: ToothGeometry) -> Float[Array, ""]:
         """α of the crack start (the root end of the involute for a root crack)."""
@@ -218,9 +220,7 @@ class RootCrack(AbstractToothFault):
     def mouth(self, geom: ToothGeometry) -> tuple[Float[Array, ""], Float[Array, ""]]:
         """(height above the root circle, half thickness) of the crack's mouth, m: the fillet's 30° tangent point
         for a root crack, the flank point at ``start_height`` otherwise."""
-        # a crack from the root circle is a root crack also where the involute meets the root circle (r_f ≥ r_b, whose
-        # root-end height is 0 only to round-off)
-        at_root = self.start_height <= jnp.maximum(geom.height(geom.root_end), 0.0)
+        at_root = self.at_root(geom)
         return (jnp.where(at_root, geom.mouth_height, self.start_height),
                 jnp.where(at_root, geom.mouth_half_width, geom.half_thickness(self.start_alpha(geom))))
 

@@ -25,12 +25,16 @@ def _rack(pair: GearPair):
     return m_t, a_t, rho, hfp, flat
 
 
+def _round(pair: GearPair, member: int):
+    """Pitch radius, profile shift, the rack's pressure angle, tip-round radius and its centre (u_c, v_c) in rack
+    coordinates (v into the gear)."""
+    _, a_t, rho, hfp, flat = _rack(pair)
+    return pair.pitch_radius[member], pair.profile_shift[member] * pair.module, a_t, rho, flat, hfp - rho
+
+
 def _fillet_limits(pair: GearPair, member: int):
     """Rack-generation parameters of the fillet: φ at the root circle and at the involute start."""
-    r = pair.pitch_radius[member]
-    x_shift = pair.profile_shift[member] * pair.module
-    _, a_t, rho, hfp, flat = _rack(pair)
-    u_c, v_c = flat, hfp - rho  # tip-round centre in rack coordinates (v into the gear)
+    r, x_shift, a_t, _, u_c, v_c = _round(pair, member)
     phi0 = -u_c / r  # round centre right under the pitch point: generates the root circle
     phi1 = ((v_c - x_shift) / jnp.tan(a_t) - u_c) / r  # round normal = flank normal: the involute begins
     return phi0, phi1
@@ -38,11 +42,8 @@ def _fillet_limits(pair: GearPair, member: int):
 
 def _fillet_xy(pair: GearPair, member: int, phi):
     """(X, Y) of the fillet point generated at the rolling angle ``phi`` (any shape)."""
-    r = pair.pitch_radius[member]
+    r, x_shift, _, rho, u_c, v_c = _round(pair, member)
     z = pair.teeth[member]
-    x_shift = pair.profile_shift[member] * pair.module
-    _, a_t, rho, hfp, flat = _rack(pair)
-    u_c, v_c = flat, hfp - rho
     cx = u_c + r * phi
     cy = r + x_shift - v_c
     dx, dy = cx, cy - r
